@@ -1,0 +1,159 @@
+"""Operational-space dynamics (Khatib 1987) as plain functions on numpy arrays.
+
+Notation (see docs of the project, and Chang & Khatib 1995):
+
+- ``A`` (n×n): joint-space mass matrix, reflected rotor inertia included;
+- ``b`` (n): Coriolis/centrifugal torques, ``g`` (n): gravity torques, so that
+  ``A v̇ + b + g = Γ``;
+- ``J`` (m×n): task Jacobian, ``Jdotv`` (m): the task bias acceleration J̇v.
+
+The functions take ``A`` and solve with it; none forms A⁻¹ explicitly. They raise
+``numpy.linalg.LinAlgError`` when ``J A⁻¹ Jᵀ`` is singular: near a kinematic
+singularity use the reduced Jacobian of :mod:`drake_singular.singularities`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import Frame, JacobianWrtVariable
+from pydrake.systems.framework import Context
+
+
+def _cholesky(A: np.ndarray) -> np.ndarray:
+    return np.linalg.cholesky(A)
+
+
+def _solve_spd(L: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """Solves (L Lᵀ) X = B given the lower Cholesky factor L."""
+    y = np.linalg.solve(L, B)
+    return np.linalg.solve(L.T, y)
+
+
+def ainv_jt(J: np.ndarray, A: np.ndarray) -> np.ndarray:
+    """A⁻¹ Jᵀ (n×m), by a solve."""
+    return np.linalg.solve(A, J.T)
+
+
+def lambda_(J: np.ndarray, A: np.ndarray, *, Ainv_JT: np.ndarray | None = None) -> np.ndarray:
+    """Task-space kinetic energy matrix Λ = (J A⁻¹ Jᵀ)⁻¹ (m×m, symmetric positive definite).
+
+    Units: kg for translational rows, kg·m² for rotational rows (mixed off-diagonal).
+    """
+    if Ainv_JT is None:
+        Ainv_JT = ainv_jt(J, A)
+    inv_lambda = J @ Ainv_JT
+    inv_lambda = 0.5 * (inv_lambda + inv_lambda.T)
+    L = _cholesky(inv_lambda)
+    return _solve_spd(L, np.eye(J.shape[0]))
+
+
+def dynamically_consistent_inverse(
+    J: np.ndarray, A: np.ndarray, *, Lambda: np.ndarray | None = None
+) -> np.ndarray:
+    """J̄ = A⁻¹ Jᵀ Λ (n×m), the dynamically consistent generalized inverse (paper eq. 4)."""
+    Ainv_JT = ainv_jt(J, A)
+    if Lambda is None:
+        Lambda = lambda_(J, A, Ainv_JT=Ainv_JT)
+    return Ainv_JT @ Lambda
+
+
+def mu(
+    J: np.ndarray,
+    A: np.ndarray,
+    b: np.ndarray,
+    Jdotv: np.ndarray,
+    *,
+    Lambda: np.ndarray | None = None,
+    Jbar: np.ndarray | None = None,
+) -> np.ndarray:
+    """Task-space Coriolis/centrifugal force μ = J̄ᵀ b − Λ J̇v (m)."""
+    if Lambda is None:
+        Lambda = lambda_(J, A)
+    if Jbar is None:
+        Jbar = dynamically_consistent_inverse(J, A, Lambda=Lambda)
+    return Jbar.T @ b - Lambda @ Jdotv
+
+
+def p_gravity(
+    J: np.ndarray, A: np.ndarray, g: np.ndarray, *, Jbar: np.ndarray | None = None
+) -> np.ndarray:
+    """Task-space gravity p = J̄ᵀ g (m)."""
+    if Jbar is None:
+        Jbar = dynamically_consistent_inverse(J, A)
+    return Jbar.T @ g
+
+
+def null_space_projector(
+    J: np.ndarray, A: np.ndarray, *, Jbar: np.ndarray | None = None
+) -> np.ndarray:
+    """Dynamically consistent null-space projector Nᵀ = I − Jᵀ J̄ᵀ (n×n), paper eq. 3.
+
+    For every Γ₀: ``J A⁻¹ Nᵀ Γ₀ = 0`` — null-space torques cause no task acceleration.
+    """
+    if Jbar is None:
+        Jbar = dynamically_consistent_inverse(J, A)
+    return np.eye(J.shape[1]) - J.T @ Jbar.T
+
+
+def pinv_null_space_projector(J: np.ndarray) -> np.ndarray:
+    """Pseudo-inverse null-space projector I − Jᵀ J⁺ᵀ with J⁺ = Jᵀ(J Jᵀ)⁻¹ (n×n).
+
+    Projects out task *forces* in the kinematic sense only: ``J A⁻¹ (I − Jᵀ J⁺ᵀ) Γ₀``
+    is in general not zero, so null-space torques disturb the task (paper Figs. 1–2).
+    """
+    Jplus = J.T @ np.linalg.solve(J @ J.T, np.eye(J.shape[0]))
+    return np.eye(J.shape[1]) - J.T @ Jplus.T
+
+
+@dataclass
+class OpSpaceTerms:
+    """What a controller needs from the plant at one state, in the world frame W.
+
+    Attributes:
+        A: mass matrix (n×n), rotor inertia included.
+        b: Coriolis/centrifugal torques C(q,v)v (n).
+        g: gravity torques (n); gravity compensation is +g.
+        J: spatial Jacobian of point Ep of frame E, rows ``[ω; v]`` in W (6×n).
+        Jdotv: bias spatial acceleration J̇v, ``[α; a]`` in W (6).
+        X_WE: pose of frame E shifted to Ep (RigidTransform).
+        V_WE: spatial velocity of Ep, ``[ω; v]`` in W (6).
+    """
+
+    A: np.ndarray
+    b: np.ndarray
+    g: np.ndarray
+    J: np.ndarray
+    Jdotv: np.ndarray
+    X_WE: object
+    V_WE: np.ndarray
+
+
+def eval_opspace_terms(
+    plant: MultibodyPlant,
+    context: Context,
+    frame_E: Frame,
+    p_EoEp_E=(0.0, 0.0, 0.0),
+) -> OpSpaceTerms:
+    """Evaluates A, b, g, J, J̇v and the pose and twist of point Ep of ``frame_E``.
+
+    ``context`` is the plant's context with q and v already set.
+    """
+    W = plant.world_frame()
+    p = np.asarray(p_EoEp_E, dtype=float).reshape(3)
+    A = plant.CalcMassMatrix(context)
+    b = plant.CalcBiasTerm(context)
+    g = -plant.CalcGravityGeneralizedForces(context)
+    J = plant.CalcJacobianSpatialVelocity(context, JacobianWrtVariable.kV, frame_E, p, W, W)
+    Jdotv = plant.CalcBiasSpatialAcceleration(
+        context, JacobianWrtVariable.kV, frame_E, p, W, W
+    ).get_coeffs()
+    X_WE = plant.CalcRelativeTransform(context, W, frame_E)
+    if np.any(p):
+        from pydrake.math import RigidTransform
+
+        X_WE = X_WE @ RigidTransform(p)
+    V_WE = J @ plant.GetVelocities(context)
+    return OpSpaceTerms(A=A, b=b, g=g, J=J, Jdotv=Jdotv, X_WE=X_WE, V_WE=V_WE)

@@ -1,0 +1,1 @@
+"""Built-in scenario files (YAML), loaded with yaml_load_typed."""

@@ -1,0 +1,1 @@
+"""Package data: the URDF models and their package.xml (package://drake_singular/...)."""
