@@ -62,7 +62,8 @@ def _add_welded(plant: MultibodyPlant, url: str, model_name: str | None) -> Mode
         raise ValueError("plant is already finalized; add the robot before plant.Finalize()")
     parser = package_map_with_models(Parser(plant))
     if model_name is not None:
-        parser.SetAutoRenaming(False)
+        # Parse under a free temporary name (e.g. "puma560_1"), then rename.
+        parser.SetAutoRenaming(True)
     (instance,) = parser.AddModels(url=url)
     if model_name is not None:
         plant.RenameModelInstance(instance, model_name)

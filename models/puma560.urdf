@@ -31,7 +31,7 @@
   <link name="link3">
     <inertial><origin xyz="0 0.07 0.16415" rpy="-1.5707963267948966 0 0"/><mass value="4.8"/><inertia ixx="0.066" iyy="0.086" izz="0.02" ixy="0" ixz="0" iyz="0"/></inertial>
     <visual><origin xyz="0 0 0.15005"/><geometry><cylinder radius="0.07" length="0.12"/></geometry><material name="grey"/></visual>
-    <visual><origin xyz="0.0203 -0.2 0.15005" rpy="1.5707963268 0 0"/><geometry><cylinder radius="0.05" length="0.36"/></geometry><material name="blue"/></visual>
+    <visual><origin xyz="0.0203 0.2159 0.15005" rpy="1.5707963267948966 0 0"/><geometry><cylinder radius="0.05" length="0.36"/></geometry><material name="blue"/></visual>
   </link>
   <link name="link4">
     <inertial><origin xyz="0 0 0.45080000000000003" rpy="1.5707963267948966 0 0"/><mass value="0.82"/><inertia ixx="0.0018" iyy="0.0013" izz="0.0018" ixy="0" ixz="0" iyz="0"/></inertial>

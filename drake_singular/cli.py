@@ -1,0 +1,95 @@
+"""Command line of drake-singular: ``drake-singular <command> [options]``.
+
+Each command is one entry of :data:`SUBCOMMANDS`: a help line, a function that adds
+the command's options to its ``argparse`` sub-parser, and a function that runs it
+from the parsed ``argparse.Namespace`` and returns the exit code. To add a command,
+write those two functions next to the code they drive and add an entry (or call
+:func:`register`).
+
+A run function reports a problem with the user's input by raising :class:`UsageError`;
+the CLI prints the message to stderr and exits with code 2, like argparse does for
+bad options.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from dataclasses import dataclass
+from typing import Callable
+
+import drake_singular
+from drake_singular.nullspace_3r import nullspace_3r_add_arguments, nullspace_3r_cli
+
+PROG = "drake-singular"
+EXIT_USAGE = 2
+
+
+class UsageError(Exception):
+    """Bad user input to a command: reported on stderr, exit code 2, no traceback."""
+
+
+@dataclass(frozen=True)
+class Subcommand:
+    help: str
+    add_arguments: Callable[[argparse.ArgumentParser], None]
+    run: Callable[[argparse.Namespace], int]
+
+
+SUBCOMMANDS: dict[str, Subcommand] = {
+    "nullspace-3r": Subcommand(
+        help="paper Figs. 1-2: null-space motion of a 3R arm, J-bar vs pseudo-inverse projector",
+        add_arguments=nullspace_3r_add_arguments,
+        run=nullspace_3r_cli,
+    ),
+}
+
+
+def register(name: str, subcommand: Subcommand) -> None:
+    """Adds a command to :data:`SUBCOMMANDS` (raises ValueError if the name is taken)."""
+    if name in SUBCOMMANDS:
+        raise ValueError(f"{PROG}: command {name!r} already registered")
+    SUBCOMMANDS[name] = subcommand
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog=PROG,
+        description=(
+            "Operational-space control at kinematic singularities (Chang & Khatib 1995), on Drake."
+        ),
+    )
+    parser.add_argument(
+        "--version", action="version", version=f"{PROG} {drake_singular.__version__}"
+    )
+    commands = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    for name, subcommand in SUBCOMMANDS.items():
+        sub = commands.add_parser(name, help=subcommand.help, description=subcommand.help)
+        subcommand.add_arguments(sub)
+        sub.set_defaults(_run=subcommand.run)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Runs the command line ``argv`` (default ``sys.argv[1:]``); returns the exit code."""
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exit_:  # --help, --version, or an argparse usage error
+        return exit_.code if isinstance(exit_.code, int) else EXIT_USAGE
+    try:
+        return int(args._run(args))
+    except UsageError as error:
+        print(f"{PROG} {args.command}: error: {error}", file=sys.stderr)
+        return EXIT_USAGE
+    except OSError as error:  # e.g. an output file that cannot be written
+        print(f"{PROG} {args.command}: error: {error}", file=sys.stderr)
+        return EXIT_USAGE
+
+
+if __name__ == "__main__":
+    # Re-enter through the imported module so that `python -m drake_singular.cli` and the
+    # console script share one UsageError class (this file runs as __main__ here).
+    from drake_singular.cli import main as _main
+
+    sys.exit(_main())
