@@ -157,3 +157,69 @@ def eval_opspace_terms(
         X_WE = X_WE @ RigidTransform(p)
     V_WE = J @ plant.GetVelocities(context)
     return OpSpaceTerms(A=A, b=b, g=g, J=J, Jdotv=Jdotv, X_WE=X_WE, V_WE=V_WE)
+
+
+def _inverse_or_pinv(M: np.ndarray, rcond: float) -> np.ndarray:
+    """Inverse of a symmetric positive semi-definite M; eigenvalues below
+    ``rcond``·max(eig, 1) are dropped (a task direction the null space cannot reach)."""
+    M = 0.5 * (M + M.T)
+    try:
+        if rcond <= 0:
+            L = np.linalg.cholesky(M)
+            return _solve_spd(L, np.eye(M.shape[0]))
+    except np.linalg.LinAlgError:
+        pass
+    w, V = np.linalg.eigh(M)
+    keep = w > rcond * max(float(w[-1]) if w.size else 0.0, 1.0)
+    if not np.any(keep):
+        return np.zeros_like(M)
+    Vk = V[:, keep]
+    return (Vk / w[keep]) @ Vk.T
+
+
+@dataclass
+class Task:
+    """One level of a prioritized operational-space hierarchy.
+
+    Attributes:
+        J: task Jacobian (m×n).
+        xdd: desired task acceleration (m).
+        Jdotv: task bias acceleration J̇v (m).
+        rcond: 0 for a task that must be exactly achievable (Cholesky), else the
+            relative threshold below which directions of ``J A⁻¹ Nᵀ Jᵀ`` are dropped.
+    """
+
+    J: np.ndarray
+    xdd: np.ndarray
+    Jdotv: np.ndarray
+    rcond: float = 0.0
+
+
+def prioritized_torques(A: np.ndarray, b: np.ndarray, tasks: "list[Task]") -> np.ndarray:
+    """Torques (gravity excluded) that realize ``tasks`` in strict priority order.
+
+    Level k acts only through the dynamically consistent null space of levels < k:
+    with Nₚᵀ the projector of the levels above, ``Λₖ = (Jₖ A⁻¹ Nₚᵀ Jₖᵀ)⁻¹`` and
+    ``Γₖ = Nₚᵀ Jₖᵀ Λₖ (ẍₖ − J̇ₖv − Jₖ A⁻¹(Γ_<ₖ − b))``, so every higher task's
+    acceleration is unchanged (paper eq. 3 applied recursively). With the
+    first task the full, well-conditioned task this is Γ = Jᵀ(Λ F* + μ).
+
+    The caller adds gravity compensation g (so that A v̇ = Γ − b).
+    """
+    n = A.shape[0]
+    tau = np.zeros(n)
+    NT = np.eye(n)
+    vdot = np.linalg.solve(A, -b)  # acceleration under the torques so far
+    for task in tasks:
+        if task.J.shape[0] == 0:
+            continue
+        JNt = NT @ task.J.T  # Nₚᵀ Jₖᵀ (n×m)
+        Ainv_JNt = np.linalg.solve(A, JNt)
+        M = task.J @ Ainv_JNt
+        Lam = _inverse_or_pinv(M, task.rcond)
+        f = Lam @ (task.xdd - task.Jdotv - task.J @ vdot)
+        tau += JNt @ f
+        vdot += Ainv_JNt @ f
+        # Nₚᵀ ← Nₚᵀ − J_{k|p}ᵀ J̄_{k|p}ᵀ with J_{k|p} = Jₖ Nₚ, J̄ = A⁻¹ J_{k|p}ᵀ Λ
+        NT = NT - JNt @ (Lam @ Ainv_JNt.T)
+    return tau

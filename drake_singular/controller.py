@@ -1,0 +1,400 @@
+"""The singularity controller LeafSystem, a pose trajectory source, and a builder helper."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.math import RigidTransform
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import Frame
+from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
+
+from drake_singular.opspace import eval_opspace_terms
+from drake_singular.singularities import Puma560Singularities, SingularityModel
+from drake_singular.strategy import ControllerGains, StrategyConfig, singularity_torques
+
+_INVALID_INPUT_MODES = ("raise", "hold")
+
+
+class _TickHolder:
+    """Per-context scratch: the control plant's Context and the last tick's result."""
+
+    def __init__(self, plant_context):
+        self.plant_context = plant_context
+        self.result = None
+
+    def __deepcopy__(self, memo):
+        return _TickHolder(self.plant_context.Clone())
+
+
+def effort_limits_of(plant: MultibodyPlant) -> np.ndarray:
+    """|τ| limits (N·m or N) in generalized-velocity order; inf where a joint has no actuator."""
+    B = plant.MakeActuationMatrix()  # nv × nu
+    lim_u = np.array(
+        [plant.get_joint_actuator(i).effort_limit() for i in plant.GetJointActuatorIndices()]
+    )
+    lim = np.full(plant.num_velocities(), np.inf)
+    for j in range(B.shape[1]):
+        lim[np.argmax(np.abs(B[:, j]))] = lim_u[j]
+    return lim
+
+
+class SingularityController(LeafSystem):
+    """Operational-space control that enters, holds and leaves kinematic singularities.
+
+    Chang & Khatib (IROS 1995): outside every singular neighbourhood, full
+    operational-space control of the pose of point Ep of frame E; inside, J rotated
+    into the singular frame with the singular rows deleted, and the null space of
+    that reduced Jacobian (through J̄ᵣ = A⁻¹JᵣᵀΛᵣ) steering the singular directions —
+    Type 1 (PUMA elbow) by sᵢ(q) as a task coordinate, Type 2 (wrist, overhead) by
+    holding the singular direction or turning it orthogonal to a commanded motion.
+    See :mod:`drake_singular.strategy` for the equations and the hand-over.
+
+    .. pydrake_system::
+
+        name: SingularityController
+        input_ports:
+        - estimated_state
+        - X_WE_desired
+        - V_WE_desired
+        - A_WE_desired
+        output_ports:
+        - actuation
+        - singularity_measures
+        - singularity_active
+        - singular_directions
+        - task_error
+        - actuation_clipped
+        - input_fault
+
+    Ports (all quantities in the world frame W, SI units):
+
+    - ``estimated_state`` (2n): [q; v] of the arm (rad, rad/s).
+    - ``X_WE_desired`` (abstract RigidTransform): desired pose of Ep.
+    - ``V_WE_desired`` (6): desired spatial velocity ``[ω; v]`` (rad/s, m/s).
+    - ``A_WE_desired`` (6): desired spatial acceleration ``[α; a]`` (rad/s², m/s²).
+    - ``actuation`` (n_u): actuator torques (N·m), clipped to the effort limits.
+    - ``singularity_measures`` (k): sᵢ(q), one per singularity in ``singularity_names()``
+      order (PUMA: elbow [m], overhead [m], wrist [-]).
+    - ``singularity_active`` (k): 1 inside the neighbourhood |sᵢ| < εᵢ, else 0.
+    - ``singular_directions`` (6k): each singularity's unit direction ``[ω; v]``.
+    - ``task_error`` (6): ``[rotation vector (rad); position (m)]`` of desired vs actual.
+    - ``actuation_clipped`` (n_u): 1 where the torque was clipped to its limit.
+    - ``input_fault`` (1): 1 when ``on_invalid_input="hold"`` replaced a bad input.
+
+    Args:
+        plant: a finalized MultibodyPlant of the arm used as the controller's model
+            (separate from the simulated plant).
+        frame_E: the operational frame, a frame of ``plant``.
+        p_EoEp_E: the operational point Ep in E (m).
+        singularities: a SingularityModel; None picks the analytic PUMA model when
+            ``plant`` is the PUMA 560, else the generic numeric one.
+        gains: ControllerGains (defaults if None).
+        postures: name → +1/−1, the sign of a Type 1 measure when leaving sᵢ = 0
+            (for the PUMA elbow, ``elbow_posture_sign("up"|"down")``).
+        control_period: period of the discrete update that holds Type 2 directions (s).
+        on_invalid_input: ``"raise"`` (default) raises on NaN/inf/wrong-size inputs,
+            naming the port; ``"hold"`` outputs gravity compensation plus joint
+            damping instead and sets ``input_fault``.
+    """
+
+    def __init__(
+        self,
+        plant: MultibodyPlant,
+        frame_E: Frame,
+        *,
+        p_EoEp_E=(0.0, 0.0, 0.0),
+        singularities: SingularityModel | None = None,
+        gains: ControllerGains | None = None,
+        postures: dict | None = None,
+        control_period: float = 1e-3,
+        on_invalid_input: str = "raise",
+    ):
+        super().__init__()
+        if not isinstance(plant, MultibodyPlant):
+            raise ValueError(f"plant must be a MultibodyPlant, got {type(plant).__name__}")
+        if not plant.is_finalized():
+            raise ValueError("plant must be finalized (call plant.Finalize()) before use")
+        if not isinstance(frame_E, Frame):
+            raise ValueError(f"frame_E must be a Frame, got {type(frame_E).__name__}")
+        try:
+            same = plant.get_frame(frame_E.index()) is frame_E or (
+                plant.get_frame(frame_E.index()).name() == frame_E.name()
+                and frame_E.GetParentPlant() is plant
+            )
+        except Exception:
+            same = False
+        if not same:
+            raise ValueError(f"frame_E {frame_E.name()!r} is not a frame of this plant")
+        p = np.asarray(p_EoEp_E, dtype=float)
+        if p.shape != (3,) or not np.all(np.isfinite(p)):
+            raise ValueError(f"p_EoEp_E must be 3 finite numbers, got {p_EoEp_E!r}")
+        if on_invalid_input not in _INVALID_INPUT_MODES:
+            raise ValueError(
+                f"on_invalid_input must be one of {_INVALID_INPUT_MODES}, got {on_invalid_input!r}"
+            )
+        if not (math.isfinite(control_period) and control_period > 0):
+            raise ValueError(f"control_period must be > 0, got {control_period!r}")
+        self._plant = plant
+        self._frame_E = frame_E
+        self._p = p
+        self._n = plant.num_velocities()
+        self._nq = plant.num_positions()
+        if singularities is None:
+            from drake_singular.robots import is_puma560
+
+            if is_puma560(plant):
+                singularities = Puma560Singularities(plant)
+            else:
+                from drake_singular.generic import GenericSingularities
+
+                singularities = GenericSingularities(plant, frame_E, p_EoEp_E=p)
+        self._model = singularities
+        self._names = tuple(singularities.names)
+        k = len(self._names)
+        self._k = k
+        gains = ControllerGains() if gains is None else gains
+        if not isinstance(gains, ControllerGains):
+            raise ValueError(f"gains must be a ControllerGains, got {type(gains).__name__}")
+        gains.validate()
+        postures = dict(postures or {})
+        for name, sign in postures.items():
+            if name not in self._names:
+                raise ValueError(f"posture for unknown singularity {name!r}; known: {self._names}")
+            if sign not in (1, -1, 1.0, -1.0):
+                raise ValueError(f"posture for {name!r} must be +1 or -1, got {sign!r}")
+        self._config = StrategyConfig(gains=gains, postures=postures)
+        self._on_invalid = on_invalid_input
+        self._limits = effort_limits_of(plant)
+        self._B = plant.MakeActuationMatrix()
+        nu = self._B.shape[1]
+
+        self._state_port = self.DeclareVectorInputPort("estimated_state", self._nq + self._n)
+        self._X_port = self.DeclareAbstractInputPort(
+            "X_WE_desired", AbstractValue.Make(RigidTransform())
+        )
+        self._V_port = self.DeclareVectorInputPort("V_WE_desired", 6)
+        self._A_port = self.DeclareVectorInputPort("A_WE_desired", 6)
+        # Discrete state: the held Type 2 directions (k×3, zeros = not yet held).
+        self._held_index = self.DeclareDiscreteState(3 * k)
+        self.DeclarePeriodicDiscreteUpdateEvent(control_period, 0.0, self._update_held)
+
+        self._tick = self.DeclareCacheEntry(
+            "singularity control tick",
+            ValueProducer(
+                allocate=lambda: AbstractValue.Make(_TickHolder(plant.CreateDefaultContext())),
+                calc=self._calc_tick,
+            ),
+            {
+                self._state_port.ticket(),
+                self._X_port.ticket(),
+                self._V_port.ticket(),
+                self._A_port.ticket(),
+                self.discrete_state_ticket(self._held_index),
+            },
+        )
+        deps = {self._tick.ticket()}
+        self.DeclareVectorOutputPort(
+            "actuation", nu, lambda c, o: o.SetFromVector(self._B.T @ self._result(c).tau),
+            prerequisites_of_calc=deps,
+        )
+        self.DeclareVectorOutputPort(
+            "singularity_measures", k, lambda c, o: o.SetFromVector(self._result(c).measures),
+            prerequisites_of_calc=deps,
+        )
+        self.DeclareVectorOutputPort(
+            "singularity_active", k, lambda c, o: o.SetFromVector(self._result(c).active),
+            prerequisites_of_calc=deps,
+        )
+        self.DeclareVectorOutputPort(
+            "singular_directions", 6 * k,
+            lambda c, o: o.SetFromVector(self._result(c).directions.reshape(-1)),
+            prerequisites_of_calc=deps,
+        )
+        self.DeclareVectorOutputPort(
+            "task_error", 6, lambda c, o: o.SetFromVector(self._result(c).task_error),
+            prerequisites_of_calc=deps,
+        )
+        self.DeclareVectorOutputPort(
+            "actuation_clipped", nu, lambda c, o: o.SetFromVector(self._B.T @ self._result(c).clipped),
+            prerequisites_of_calc=deps,
+        )
+        self.DeclareVectorOutputPort(
+            "input_fault", 1,
+            lambda c, o: o.SetFromVector([1.0 if self._result(c).fault else 0.0]),
+            prerequisites_of_calc=deps,
+        )
+
+    # -- public helpers -------------------------------------------------------------
+    def singularity_names(self) -> tuple:
+        """Names of the singularities, in the order of the measure/active outputs."""
+        return self._names
+
+    def singularity_model(self) -> SingularityModel:
+        return self._model
+
+    def effort_limits(self) -> np.ndarray:
+        return self._limits.copy()
+
+    def epsilons(self) -> np.ndarray:
+        return np.array([self._model.epsilons[n] for n in self._names])
+
+    # -- callbacks ---------------------------------------------------------------------
+    def _result(self, context):
+        return self._tick.Eval(context).result
+
+    def _read_inputs(self, context):
+        """Inputs as arrays; raises ValueError naming the port on bad values."""
+        x = self._state_port.Eval(context)
+        X = self._X_port.Eval(context)
+        V = self._V_port.Eval(context)
+        A = self._A_port.Eval(context)
+        for name, val in (("estimated_state", x), ("V_WE_desired", V), ("A_WE_desired", A)):
+            if not np.all(np.isfinite(val)):
+                raise ValueError(f"input port {name!r} has non-finite values: {np.asarray(val)}")
+        M = X.GetAsMatrix4()
+        if not np.all(np.isfinite(M)):
+            raise ValueError(f"input port 'X_WE_desired' has non-finite values:\n{M}")
+        return np.asarray(x), X, np.asarray(V), np.asarray(A)
+
+    def _calc_tick(self, context, abstract_value):
+        holder = abstract_value.get_mutable_value()
+        held = context.get_discrete_state(self._held_index).get_value().reshape(self._k, 3)
+        plant = self._plant
+        try:
+            x, X_d, V_d, A_d = self._read_inputs(context)
+            fault = False
+        except ValueError:
+            if self._on_invalid == "raise":
+                raise
+            fault = True
+            x = self._state_port.Eval(context)
+            x = np.where(np.isfinite(x), x, 0.0)
+        pc = holder.plant_context
+        plant.SetPositionsAndVelocities(pc, x)
+        v = x[self._nq:]
+        if fault:
+            holder.result = self._hold_result(pc, v, held)
+            return
+        terms = eval_opspace_terms(plant, pc, self._frame_E, self._p)
+        sings = self._model.analyze(plant, pc, v)
+        result = singularity_torques(
+            terms, v, sings, X_d, V_d, A_d, held, self._config,
+            self._model.type1_targets, self._limits,
+        )
+        holder.result = result
+
+    def _hold_result(self, pc, v, held):
+        from drake_singular.strategy import TickResult
+
+        plant = self._plant
+        g = -plant.CalcGravityGeneralizedForces(pc)
+        A = plant.CalcMassMatrix(pc)
+        tau = g - self._config.gains.kd_null * (A @ v)
+        tau_c = np.clip(tau, -self._limits, self._limits)
+        k = self._k
+        r = TickResult(
+            tau=tau_c, tau_unclipped=tau, clipped=(np.abs(tau) > self._limits).astype(float),
+            task_error=np.zeros(6), measures=np.zeros(k), active=np.zeros(k),
+            weights=np.zeros(k), directions=np.zeros((k, 6)), held=held.copy(), fault=True,
+        )
+        return r
+
+    def _update_held(self, context, discrete_state):
+        r = self._result(context)
+        discrete_state.get_mutable_vector(self._held_index).SetFromVector(r.held.reshape(-1))
+
+
+class PoseTrajectorySource(LeafSystem):
+    """Outputs the pose, twist and spatial acceleration of a PiecewisePose.
+
+    .. pydrake_system::
+
+        name: PoseTrajectorySource
+        output_ports:
+        - X_WE
+        - V_WE
+        - A_WE
+
+    ``X_WE`` is an abstract RigidTransform; ``V_WE`` = ``[ω; v]`` (rad/s, m/s) and
+    ``A_WE`` = ``[α; a]`` (rad/s², m/s²), in the trajectory's frame (W). Before the
+    start and after the end time the pose is held and V, A are zero.
+    """
+
+    def __init__(self, trajectory):
+        super().__init__()
+        from pydrake.trajectories import PiecewisePose
+
+        if not isinstance(trajectory, PiecewisePose):
+            raise ValueError(
+                f"trajectory must be a PiecewisePose, got {type(trajectory).__name__}"
+            )
+        self._traj = trajectory
+        self._t0, self._t1 = trajectory.start_time(), trajectory.end_time()
+        self.DeclareAbstractOutputPort(
+            "X_WE", lambda: AbstractValue.Make(RigidTransform()), self._calc_X,
+            prerequisites_of_calc={self.time_ticket()},
+        )
+        self.DeclareVectorOutputPort(
+            "V_WE", 6, self._calc_V, prerequisites_of_calc={self.time_ticket()}
+        )
+        self.DeclareVectorOutputPort(
+            "A_WE", 6, self._calc_A, prerequisites_of_calc={self.time_ticket()}
+        )
+
+    def trajectory(self):
+        return self._traj
+
+    def _inside(self, t):
+        return self._t0 <= t <= self._t1
+
+    def _calc_X(self, context, value):
+        t = min(max(context.get_time(), self._t0), self._t1)
+        value.set_value(self._traj.GetPose(t))
+
+    def _calc_V(self, context, out: BasicVector):
+        t = context.get_time()
+        out.SetFromVector(self._traj.GetVelocity(t) if self._inside(t) else np.zeros(6))
+
+    def _calc_A(self, context, out: BasicVector):
+        t = context.get_time()
+        out.SetFromVector(self._traj.GetAcceleration(t) if self._inside(t) else np.zeros(6))
+
+
+def add_singularity_controller(
+    builder,
+    plant: MultibodyPlant,
+    control_plant: MultibodyPlant,
+    frame_E: Frame,
+    trajectory,
+    *,
+    model_instance=None,
+    name: str = "singularity_controller",
+    **controller_kwargs,
+):
+    """Adds a SingularityController and a PoseTrajectorySource and wires them.
+
+    ``plant``'s state output (of ``model_instance``, default the whole plant) feeds
+    ``estimated_state``; ``actuation`` feeds ``plant``'s actuation input; the source
+    feeds the three desired inputs. ``frame_E`` is a frame of ``control_plant``.
+
+    Returns (controller, source).
+    """
+    controller = builder.AddSystem(SingularityController(control_plant, frame_E, **controller_kwargs))
+    controller.set_name(name)
+    source = builder.AddSystem(PoseTrajectorySource(trajectory))
+    source.set_name(f"{name}_trajectory")
+    if model_instance is None:
+        state_port = plant.get_state_output_port()
+        act_port = plant.get_actuation_input_port()
+    else:
+        state_port = plant.get_state_output_port(model_instance)
+        act_port = plant.get_actuation_input_port(model_instance)
+    builder.Connect(state_port, controller.GetInputPort("estimated_state"))
+    builder.Connect(controller.GetOutputPort("actuation"), act_port)
+    builder.Connect(source.GetOutputPort("X_WE"), controller.GetInputPort("X_WE_desired"))
+    builder.Connect(source.GetOutputPort("V_WE"), controller.GetInputPort("V_WE_desired"))
+    builder.Connect(source.GetOutputPort("A_WE"), controller.GetInputPort("A_WE_desired"))
+    return controller, source
