@@ -98,6 +98,8 @@ class SingularityController(LeafSystem):
         on_invalid_input: ``"raise"`` (default) raises on NaN/inf/wrong-size inputs,
             naming the port; ``"hold"`` outputs gravity compensation plus joint
             damping instead and sets ``input_fault``.
+        effort_limits: |τ| limits (N·m) in generalized-velocity order; default the
+            plant's actuator effort limits.
     """
 
     def __init__(
@@ -111,6 +113,7 @@ class SingularityController(LeafSystem):
         postures: dict | None = None,
         control_period: float = 1e-3,
         on_invalid_input: str = "raise",
+        effort_limits=None,
     ):
         super().__init__()
         if not isinstance(plant, MultibodyPlant):
@@ -165,9 +168,16 @@ class SingularityController(LeafSystem):
                 raise ValueError(f"posture for unknown singularity {name!r}; known: {self._names}")
             if sign not in (1, -1, 1.0, -1.0):
                 raise ValueError(f"posture for {name!r} must be +1 or -1, got {sign!r}")
-        self._config = StrategyConfig(gains=gains, postures=postures)
+        self._config = StrategyConfig(gains=gains, postures=postures, dt=control_period)
         self._on_invalid = on_invalid_input
         self._limits = effort_limits_of(plant)
+        if effort_limits is not None:
+            lim = np.asarray(effort_limits, dtype=float)
+            if lim.shape != (self._n,) or not np.all(lim > 0) or np.any(np.isnan(lim)):
+                raise ValueError(
+                    f"effort_limits must be {self._n} values > 0 (N·m), got {effort_limits!r}"
+                )
+            self._limits = lim
         self._B = plant.MakeActuationMatrix()
         nu = self._B.shape[1]
 

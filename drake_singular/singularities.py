@@ -307,7 +307,7 @@ class Puma560Singularities(SingularityModel):
             return 0.0, 0.0, 0.0
         s = posture * np.sqrt(s2)
         s_dot = -g * g_dot / s if abs(s) > 1e-9 else 0.0
-        s_ddot = -(g_dot**2 + g * g_ddot + s_dot**2) / s if abs(s) > 1e-3 else 0.0
+        s_ddot = -(g_dot**2 + g * g_ddot + s_dot**2) / s if abs(s) > 1e-9 else 0.0
         return s, s_dot, s_ddot
 
     @property

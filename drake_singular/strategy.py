@@ -45,8 +45,12 @@ class ControllerGains:
         kd_null: joint damping (1/s) in the null space left over by every task.
         blend: β in (0, 1): the singular strategy is fully on for |sᵢ| ≤ β εᵢ and
             blends into full operational-space control up to |sᵢ| = εᵢ.
+        max_measure_accel: bound on the desired |s̈ᵢ| per unit |∂sᵢ/∂q| (rad/s²).
         turn_angular_speed, turn_linear_speed: a Type 2 direction starts turning when
             the demanded motion along it exceeds this (rad/s, m/s), fully at twice it.
+        max_catchup_angular, max_catchup_linear: bound on the task speed (rad/s, m/s)
+            the error terms may ask for (velocity saturation).
+        max_turn_rate: bound on the rate (rad/s) at which a Type 2 direction is turned.
         max_measure_rate: bound on the desired |ṡᵢ| of a Type 1 measure, per unit
             |∂sᵢ/∂q| (rad/s), so leaving a singularity never asks for more joint speed.
     """
@@ -62,8 +66,12 @@ class ControllerGains:
     kd_null: float = 20.0
     blend: float = 0.5
     max_measure_rate: float = 2.0
-    turn_angular_speed: float = 0.05
-    turn_linear_speed: float = 0.01
+    max_measure_accel: float = 20.0
+    turn_angular_speed: float = 0.02
+    max_turn_rate: float = 2.0
+    max_catchup_angular: float = 1.0
+    max_catchup_linear: float = 0.25
+    turn_linear_speed: float = 0.003
 
     def validate(self) -> "ControllerGains":
         for f in fields(self):
@@ -137,27 +145,37 @@ class TickResult:
 class StrategyConfig:
     gains: ControllerGains = field(default_factory=ControllerGains)
     postures: dict = field(default_factory=dict)  # name -> +1/-1 when leaving sᵢ = 0
+    dt: float = 1e-3  # control period (s)
 
 
 def _type2_target(
-    s: Singularity, held: np.ndarray, demand: np.ndarray, turn_speed: float
+    s: Singularity, held: np.ndarray, demand: np.ndarray, turn_speed: float, max_step: float
 ) -> np.ndarray:
-    """Direction the Type 2 singular direction should take (unit, W).
+    """(target, alpha, d_perp): the direction the Type 2 singular direction should
+    take (unit, W), how much it is turning (0…1), and the unit part of the demanded
+    motion orthogonal to it (or None).
 
     Hold the direction it had on entering the neighbourhood; when the demanded
     motion ``demand`` (rad/s or m/s) has a component along it, turn it orthogonal to
     that motion first (paper §4.1). The switch between holding and turning is a
-    smoothstep in |c·demand| / ``turn_speed``, so the target never jumps.
+    smoothstep in |c·demand| / ``turn_speed``, and the target moves from the held
+    direction by at most ``max_step`` (rad) per tick, so it never jumps.
     """
     c = s.axis
     base = held if np.linalg.norm(held) > 0.5 else c
     if base @ c < 0:
         base = -base
-    along = abs(float(c @ demand))
-    x = min(max(along / turn_speed - 1.0, 0.0), 1.0)  # 0 below turn_speed, 1 above 2×
-    alpha = x * x * (3.0 - 2.0 * x)
+    nd = float(np.linalg.norm(demand))
+    # Turn while the demanded motion is significant (|demand| ≳ turn_speed) and has a
+    # component along c (|cos| ≳ 0.1); both gates are smoothsteps, so no jumps.
+    x = min(max(nd / turn_speed - 1.0, 0.0), 1.0)
+    gate = x * x * (3.0 - 2.0 * x)
+    if gate == 0.0:
+        return base, 0.0, None
+    y = min(max(abs(float(c @ demand)) / (0.1 * nd) - 1.0, 0.0), 1.0)
+    alpha = gate * y * y * (3.0 - 2.0 * y)
     if alpha == 0.0:
-        return base
+        return base, 0.0, None
     d = demand / np.linalg.norm(demand)
     if s.turn_axis is not None:
         # Null-space motion turns c about turn_axis: aim for the reachable direction ⟂ d.
@@ -166,12 +184,21 @@ def _type2_target(
         turn = base - (base @ d) * d
     nt = float(np.linalg.norm(turn))
     if nt < 1e-6:
-        return base
+        return base, 0.0, None
+    d_perp = d - (d @ c) * c
+    d_perp = d_perp / np.linalg.norm(d_perp) if np.linalg.norm(d_perp) > 1e-9 else None
     turn /= nt
     if turn @ base < 0:
         turn = -turn
-    target = (1.0 - alpha) * base + alpha * turn
-    return target / np.linalg.norm(target)
+    goal = (1.0 - alpha) * base + alpha * turn
+    goal /= np.linalg.norm(goal)
+    angle = math.acos(min(max(float(base @ goal), -1.0), 1.0))
+    if angle <= max_step:
+        return goal, alpha, d_perp
+    # Rotate base towards goal by max_step (slerp on the unit sphere).
+    ortho = goal - (base @ goal) * base
+    ortho /= np.linalg.norm(ortho)
+    return math.cos(max_step) * base + math.sin(max_step) * ortho, alpha, d_perp
 
 
 def singularity_torques(
@@ -207,13 +234,21 @@ def singularity_torques(
     V = terms.V_WE
     Kp = np.r_[[gains.kp_orientation] * 3, [gains.kp_position] * 3]
     Kd = np.r_[[gains.kd_orientation] * 3, [gains.kd_position] * 3]
-    Fstar = A_desired + Kd * (V_desired - V) + Kp * e
+    # Velocity saturation of the error-driven part (Khatib 1987): a large error is
+    # caught up at a bounded task speed instead of a burst.
+    catchup = (Kp / Kd) * e
+    for blk, vmax in ((slice(0, 3), gains.max_catchup_angular), (slice(3, 6), gains.max_catchup_linear)):
+        nrm = float(np.linalg.norm(catchup[blk]))
+        if nrm > vmax:
+            catchup[blk] *= vmax / nrm
+    Fstar = A_desired + Kd * (V_desired + catchup - V)
 
     measures = np.array([s.measure for s in sings])
     active = np.array([1.0 if s.active else 0.0 for s in sings])
     weights = np.array([blend_weight(s.measure, s.epsilon, gains.blend) for s in sings])
     directions = np.array([s.direction for s in sings]).reshape(k, 6)
     new_held = np.zeros((k, 3))
+    fade = np.zeros(6)  # correction of F* by the Type 2 strategies (see below)
 
     # Strategy tasks for each singularity that may be treated as singular.
     strategy_tasks = {}
@@ -222,18 +257,29 @@ def singularity_torques(
             new_held[i] = s.axis if s.type == 2 else 0.0
             continue
         if s.type == 1:
-            if abs(s.measure) > 0.1 * s.epsilon:
-                posture = 1.0 if s.measure > 0 else -1.0
-            else:
-                posture = float(config.postures.get(s.name, 1.0))
             tgt = type1_targets(
-                s.name, X_desired.translation(), V_desired[3:], A_desired[3:], posture
+                s.name, X_desired.translation(), V_desired[3:], A_desired[3:], 1.0
             )
             if tgt is None:
                 tgt = (0.0, 0.0, 0.0)
+            # The targets are odd in the posture sign. Keep the side the arm is on,
+            # unless the desired motion leaves sᵢ = 0 (ṡ_d > 0 on the + side) from
+            # within 0.1 ε of it: then the requested posture picks the side (§4.2).
+            leaving = tgt[1] > 0.0 and abs(s.measure) < 0.1 * s.epsilon
+            if leaving or s.measure == 0.0:
+                sign = float(config.postures.get(s.name, 1.0))
+            else:
+                sign = 1.0 if s.measure > 0 else -1.0
+            tgt = (sign * tgt[0], sign * tgt[1], sign * tgt[2])
             s_d, sd_d, sdd_d = tgt
             rate_max = gains.max_measure_rate * float(np.linalg.norm(s.gradient))
             sd_d = float(np.clip(sd_d, -rate_max, rate_max))
+            # s_d ∝ √(distance to the lock), so s̈_d grows without bound as s_d → 0:
+            # bound it (joint acceleration per unit |∂sᵢ/∂q|), and fade the bound to
+            # 0 within 0.1 εᵢ of the lock so the feedforward starts and ends smoothly.
+            acc_max = gains.max_measure_accel * float(np.linalg.norm(s.gradient))
+            acc_max *= min(1.0, abs(s_d) / (0.1 * s.epsilon))
+            sdd_d = float(np.clip(sdd_d, -acc_max, acc_max))
             s_dot = float(s.gradient @ v)
             xdd = sdd_d + gains.kd_measure * (sd_d - s_dot) + gains.kp_measure * (s_d - s.measure)
             strategy_tasks[i] = [
@@ -246,14 +292,29 @@ def singularity_torques(
             else:
                 demand = V_desired[3:] + (gains.kp_position / gains.kd_position) * e[3:]
                 turn_speed = gains.turn_linear_speed
-            target = _type2_target(s, held[i], demand, turn_speed)
+            target, alpha, d_perp = _type2_target(
+                s, held[i], demand, turn_speed, gains.max_turn_rate * config.dt
+            )
             new_held[i] = target
             c = s.axis
             Jc = s.direction_jacobian
-            err = target - (c @ target) * c
+            err = target - (c @ target) * c  # ⟂ c, magnitude sin(angle to target)
             cdd = gains.kp_direction * err - gains.kd_direction * (Jc @ v)
             strategy_tasks[i] = [Task(Jc, cdd, np.zeros(3), rcond=1e-6)]
-
+            # Turn first, then move (§4.1). While turning, the demanded motion along
+            # d⊥ (its part orthogonal to c) is withheld from F* (only damping stays),
+            # so the arm stays at the singularity until c is orthogonal to the
+            # motion; and inside the neighbourhood the along-c part of F* is faded,
+            # so no subset that still controls c is asked to move along it.
+            blk = slice(0, 3) if s.kind == ROTATIONAL else slice(3, 6)
+            kd = Kd[blk][0]
+            damp = -kd * V[blk]
+            for axis_, amount in ((s.axis, weights[i]), (d_perp, weights[i] * alpha)):
+                if axis_ is None or amount == 0.0:
+                    continue
+                along = (Fstar[blk] - damp) @ axis_
+                fade[blk] -= amount * along * axis_
+    Fstar = Fstar + fade
     damping = Task(np.eye(n), -gains.kd_null * v, np.zeros(n), rcond=1e-9)
     candidates = [i for i in range(k) if weights[i] > 0.0]
     tau = np.zeros(n)
