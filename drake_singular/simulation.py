@@ -320,16 +320,25 @@ def run_scenario(
     root = simulator.get_mutable_context()
     plant.SetPositions(plant.GetMyMutableContextFromRoot(root), parts["instance"], parts["q0"])
     simulator.Initialize()
+    if progress is not None:
+        from pydrake.systems.framework import EventStatus
+
+        last = [-1.0]
+
+        def monitor(context):
+            t = context.get_time()
+            if t - last[0] >= 0.05 or t >= scenario.duration:
+                last[0] = t
+                progress(t, scenario.duration)
+            return EventStatus.Succeeded()
+
+        # A monitor, not chunked AdvanceTo calls: each AdvanceTo end publishes again,
+        # which would log a second sample at the same time.
+        simulator.set_monitor(monitor)
     wall0 = time.perf_counter()
     nan_abort = False
-    chunk = 0.05
-    t = 0.0
     try:
-        while t < scenario.duration - 1e-12:
-            t = min(t + chunk, scenario.duration)
-            simulator.AdvanceTo(t)
-            if progress is not None:
-                progress(t, scenario.duration)
+        simulator.AdvanceTo(scenario.duration)
     except RuntimeError as e:
         # A diverging baseline can drive the plant to NaN; record, don't crash.
         nan_abort = "nan" in str(e).lower() or "finite" in str(e).lower()

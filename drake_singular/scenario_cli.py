@@ -1,0 +1,147 @@
+"""``drake-singular run`` and ``drake-singular list``: scripted simulations from the shell."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+
+def list_add_arguments(parser: argparse.ArgumentParser) -> None:
+    del parser  # no options
+
+
+def list_cli(args: argparse.Namespace) -> int:
+    from drake_singular.scenarios import list_scenarios
+
+    scenarios = list_scenarios()
+    width = max(len(n) for n in scenarios)
+    for name, description in scenarios.items():
+        print(f"{name:<{width}}  {description}")
+    return 0
+
+
+def run_add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("name", nargs="?", help="built-in scenario (see `drake-singular list`)")
+    parser.add_argument("--scenario-file", metavar="YAML", help="run a scenario file instead")
+    parser.add_argument("--controller", default="singularity",
+                        help="controller kind (default: singularity; `bench` lists the others)")
+    parser.add_argument("--posture", choices=("up", "down"), help="override the elbow posture")
+    parser.add_argument("--out", metavar="DIR", default="out",
+                        help="folder for replay.html, figure.png, metrics.json, log.npz (default: out)")
+    parser.add_argument("--html", metavar="PATH", help="replay file (default: DIR/replay.html)")
+    parser.add_argument("--plot", metavar="PATH", help="figure (default: DIR/figure.png)")
+    parser.add_argument("--json", metavar="PATH", help="metrics (default: DIR/metrics.json)")
+    parser.add_argument("--log", metavar="PATH", help="log .npz (default: DIR/log.npz)")
+    parser.add_argument("--no-replay", action="store_true", help="skip the HTML replay")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def summary_paragraph(metrics: dict) -> str:
+    """A one-paragraph summary of a run: pass/fail and the key figures."""
+    verdict = "PASSED" if metrics.get("passed") else "FAILED"
+    text = (
+        f"{metrics.get('scenario')} with the {metrics.get('controller')} controller "
+        f"(posture {metrics.get('posture')}) {verdict} its criteria"
+    )
+    if metrics.get("failures"):
+        text += " (" + "; ".join(metrics["failures"]) + ")"
+    text += (
+        f". Max position error orthogonal to the active singular directions "
+        f"{metrics['max_orthogonal_error_m'] * 1e3:.3f} mm, max orientation error "
+        f"{metrics['max_orientation_error_rad'] * 1e3:.2f} mrad, final errors "
+        f"{metrics['final_position_error_m'] * 1e3:.4f} mm / "
+        f"{metrics['final_orientation_error_rad'] * 1e3:.4f} mrad; peak joint speed "
+        f"{metrics['max_joint_speed_rad_s']:.2f} rad/s, peak torque "
+        f"{metrics['max_torque_ratio'] * 100:.0f} % of its limit, largest torque step "
+        f"{metrics['max_torque_step_ratio'] * 100:.1f} % of the limit per tick, "
+        f"saturated {metrics['saturated_fraction'] * 100:.1f} % of ticks. Entered: "
+        f"{', '.join(metrics['singularities_entered']) or 'none'}; final measures "
+        + ", ".join(f"{k} {v:+.4f}" for k, v in metrics["final_measures"].items())
+        + f". {metrics['sim_time_s']:.1f} s simulated in {metrics['wall_time_s']:.1f} s."
+    )
+    return text
+
+
+class _Progress:
+    """A tqdm bar over simulated seconds, only on a terminal and without --quiet."""
+
+    def __init__(self, enabled: bool, label: str):
+        self._bar = None
+        if enabled and sys.stderr.isatty():
+            from tqdm import tqdm
+
+            self._bar = tqdm(total=1.0, desc=label, unit="s sim", leave=False,
+                             bar_format="{l_bar}{bar}| {n:.2f}/{total:.2f} s sim [{elapsed}<{remaining}]")
+        self._last = 0.0
+
+    def __call__(self, t, duration):
+        if self._bar is None:
+            return
+        self._bar.total = duration
+        self._bar.update(t - self._last)
+        self._last = t
+
+    def close(self):
+        if self._bar is not None:
+            self._bar.close()
+
+
+def run_cli(args: argparse.Namespace) -> int:
+    from drake_singular.cli import UsageError
+    from drake_singular.scenarios import load_scenario
+
+    if (args.name is None) == (args.scenario_file is None):
+        raise UsageError("give a scenario NAME or --scenario-file YAML (exactly one)")
+    try:
+        scenario = load_scenario(args.scenario_file or args.name)
+    except (ValueError, FileNotFoundError) as e:
+        raise UsageError(str(e)) from None
+    out = Path(args.out)
+    paths = {
+        "html": Path(args.html) if args.html else out / "replay.html",
+        "plot": Path(args.plot) if args.plot else out / "figure.png",
+        "json": Path(args.json) if args.json else out / "metrics.json",
+        "log": Path(args.log) if args.log else out / "log.npz",
+    }
+    for p in paths.values():
+        p.parent.mkdir(parents=True, exist_ok=True)
+    result = run_and_write(
+        scenario, controller=args.controller, posture=args.posture, paths=paths,
+        replay=not args.no_replay, quiet=args.quiet,
+    )
+    print(summary_paragraph(result.metrics))
+    written = [str(p) for k, p in paths.items() if not (k == "html" and args.no_replay)]
+    print("wrote: " + ", ".join(written))
+    return 0 if result.passed else 1
+
+
+def run_and_write(scenario, *, controller="singularity", posture=None, paths, replay=True,
+                  quiet=True):
+    """Runs ``scenario`` and writes the metrics JSON, the log, the figure and the replay."""
+    from drake_singular.cli import UsageError
+    from drake_singular.plots import plot_scenario
+    from drake_singular.simulation import CONTROLLERS, run_scenario, save_log
+
+    try:
+        import drake_singular.baselines  # noqa: F401  (registers the baseline kinds)
+    except ImportError:
+        pass
+    if controller not in CONTROLLERS:
+        raise UsageError(f"unknown controller {controller!r}; known: {sorted(CONTROLLERS)}")
+    progress = _Progress(not quiet, scenario.name)
+    try:
+        result = run_scenario(scenario, controller=controller, posture=posture, progress=progress)
+    finally:
+        progress.close()
+    paths["json"].write_text(json.dumps(result.metrics, indent=2, default=float) + "\n")
+    save_log(result.log, paths["log"])
+    title = (f"{result.metrics['scenario']} — {controller} controller, posture "
+             f"{result.metrics['posture']}")
+    plot_scenario(result.log, paths["plot"], title=title)
+    if replay:
+        from drake_singular.replay import write_replay_html
+
+        write_replay_html(result.log, paths["html"])
+    return result

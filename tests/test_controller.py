@@ -1,0 +1,225 @@
+"""SingularityController without a simulator: FixValue the inputs, Eval the outputs,
+check physical identities (plain OSC away from singularities, decoupling of the
+reduced task inside, continuity across the neighbourhood boundary, finiteness exactly
+at singularities); and one Diagram composed from scratch as a user would."""
+
+import math
+
+import numpy as np
+import pytest
+from pydrake.math import RigidTransform
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
+from pydrake.systems.primitives import LogVectorOutput
+from pydrake.trajectories import PiecewisePose
+
+import drake_singular as ds
+from drake_singular.controller import (
+    PoseTrajectorySource,
+    SingularityController,
+    add_singularity_controller,
+)
+from drake_singular.opspace import dynamically_consistent_inverse, eval_opspace_terms, lambda_
+from drake_singular.singularities import Puma560Singularities, reduced_jacobian
+from drake_singular.strategy import ControllerGains, pose_error
+
+Q3_STAR = math.atan2(-0.4318, 0.0203)
+LIMITS = np.array([97.6, 186.4, 89.4, 24.2, 20.1, 21.3])
+
+
+@pytest.fixture(scope="module")
+def plant():
+    p = MultibodyPlant(0.0)
+    ds.add_puma560(p)
+    p.Finalize()
+    return p
+
+
+def _controller(plant, **kw):
+    return SingularityController(plant, plant.GetFrameByName("link6"), **kw)
+
+
+def _eval(ctrl, plant, q, v, X_d, V_d=np.zeros(6), A_d=np.zeros(6), output="actuation"):
+    ctx = ctrl.CreateDefaultContext()
+    ctrl.GetInputPort("estimated_state").FixValue(ctx, np.r_[q, v])
+    ctrl.GetInputPort("X_WE_desired").FixValue(ctx, X_d)
+    ctrl.GetInputPort("V_WE_desired").FixValue(ctx, V_d)
+    ctrl.GetInputPort("A_WE_desired").FixValue(ctx, A_d)
+    return ctrl.GetOutputPort(output).Eval(ctx), ctx
+
+
+def _pose(plant, q):
+    ctx = plant.CreateDefaultContext()
+    plant.SetPositions(ctx, q)
+    return plant.CalcRelativeTransform(ctx, plant.world_frame(), plant.GetFrameByName("link6"))
+
+
+def test_ports_are_named_as_documented(plant):
+    ctrl = _controller(plant)
+    inputs = {ctrl.get_input_port(i).get_name() for i in range(ctrl.num_input_ports())}
+    outputs = {ctrl.get_output_port(i).get_name() for i in range(ctrl.num_output_ports())}
+    assert inputs == {"estimated_state", "X_WE_desired", "V_WE_desired", "A_WE_desired"}
+    assert {"actuation", "singularity_measures", "singularity_active", "task_error"} <= outputs
+    assert ctrl.singularity_names() == ("elbow", "overhead", "wrist")
+
+
+def test_plain_osc_away_from_singularities(plant):
+    """Outside every neighbourhood the torque is Jᵀ(Λ F* + μ) + g exactly."""
+    rng = np.random.default_rng(3)
+    gains = ControllerGains()
+    ctrl = _controller(plant, gains=gains, effort_limits=np.full(6, 1e6))  # no clipping here
+    ctx = plant.CreateDefaultContext()
+    q = np.array([0.2, 0.6, -0.4, 0.3, 0.9, -0.2])  # s_e = 0.39 m, s_o = 0.15 m, s5 = 0.78
+    v = rng.normal(scale=0.3, size=6)
+    X_d = _pose(plant, q + 0.01)
+    V_d, A_d = rng.normal(size=6) * 0.1, rng.normal(size=6) * 0.1
+    tau, cctx = _eval(ctrl, plant, q, v, X_d, V_d, A_d)
+    active = ctrl.GetOutputPort("singularity_active").Eval(cctx)
+    assert not np.any(active)
+    plant.SetPositions(ctx, q)
+    plant.SetVelocities(ctx, v)
+    t = eval_opspace_terms(plant, ctx, plant.GetFrameByName("link6"))
+    e = pose_error(X_d, t.X_WE)
+    Kp = np.r_[[gains.kp_orientation] * 3, [gains.kp_position] * 3]
+    Kd = np.r_[[gains.kd_orientation] * 3, [gains.kd_position] * 3]
+    F = A_d + Kd * (V_d + (Kp / Kd) * e - t.V_WE)
+    L = lambda_(t.J, t.A)
+    Jbar = dynamically_consistent_inverse(t.J, t.A, Lambda=L)
+    mu = Jbar.T @ t.b - L @ t.Jdotv
+    expected = t.J.T @ (L @ F + mu) + t.g
+    np.testing.assert_allclose(tau, expected, rtol=1e-9, atol=1e-9)
+    # The closed-loop identity with the plant's own dynamics: J v̇ + J̇v = F*.
+    vdot = np.linalg.solve(t.A, tau - t.b - t.g)
+    np.testing.assert_allclose(t.J @ vdot + t.Jdotv, F, rtol=1e-8, atol=1e-8)
+
+
+@pytest.mark.parametrize(
+    "q",
+    [
+        (0.0, 0.3, Q3_STAR, 0.0, 0.0, 0.0),  # elbow + wrist (paper Fig. 4 start)
+        (0.0, math.pi / 2, Q3_STAR, 0.0, 0.0, 0.0),  # elbow + overhead + wrist
+        (0.1, 0.3, -0.8, 0.4, 0.0, 0.2),  # wrist
+        (0.0, 0.3, Q3_STAR, 0.4, 0.6, 0.2),  # elbow
+    ],
+)
+def test_exact_singularities_give_finite_bounded_torques(plant, q):
+    ctrl = _controller(plant)
+    rng = np.random.default_rng(0)
+    X = _pose(plant, q)
+    for _ in range(5):
+        X_d = RigidTransform(X.rotation(), X.translation() + rng.normal(scale=0.05, size=3))
+        tau, ctx = _eval(ctrl, plant, np.array(q), rng.normal(scale=0.5, size=6), X_d,
+                         rng.normal(scale=0.5, size=6), rng.normal(scale=2.0, size=6))
+        assert np.all(np.isfinite(tau))
+        assert np.all(np.abs(tau) <= LIMITS + 1e-12)
+    measures = ctrl.GetOutputPort("singularity_measures").Eval(ctx)
+    active = ctrl.GetOutputPort("singularity_active").Eval(ctx)
+    exact = np.abs(measures) < 1e-12
+    assert np.all(active[exact] == 1.0)
+
+
+def test_reduced_task_is_decoupled_inside_the_neighbourhood(plant):
+    """Deep inside (w = 1) the rows the strategy keeps get exactly Eᵀ F*, whatever the
+    null-space strategies do: J_r v̇ + J̇_r v = Eᵀ F* with the plant's own dynamics."""
+    gains = ControllerGains()
+    ctrl = _controller(plant, gains=gains, effort_limits=np.full(6, 1e6))
+    q = np.array([0.0, 0.3, Q3_STAR + 0.01, 0.2, 0.02, 0.0])  # s_e ≈ 4 mm, s5 = 0.02
+    v = np.array([0.05, -0.1, 0.2, 0.1, -0.05, 0.1])
+    X = _pose(plant, q)
+    X_d = RigidTransform(X.rotation(), X.translation() + [0.002, -0.001, 0.003])
+    V_d = np.array([0.0, 0.01, 0.0, 0.02, 0.0, -0.01])
+    tau, cctx = _eval(ctrl, plant, q, v, X_d, V_d)
+    ctx = plant.CreateDefaultContext()
+    plant.SetPositions(ctx, q)
+    plant.SetVelocities(ctx, v)
+    t = eval_opspace_terms(plant, ctx, plant.GetFrameByName("link6"))
+    sings = Puma560Singularities(plant).analyze(plant, ctx, v)
+    act = [s for s in sings if s.active]
+    assert [s.name for s in act] == ["elbow", "wrist"]
+    J_r, E, _ = reduced_jacobian(t.J, [s.direction for s in act], [s.kind for s in act])
+    e = pose_error(X_d, t.X_WE)
+    Kp = np.r_[[gains.kp_orientation] * 3, [gains.kp_position] * 3]
+    Kd = np.r_[[gains.kd_orientation] * 3, [gains.kd_position] * 3]
+    F = Kd * (V_d + (Kp / Kd) * e - t.V_WE)
+    vdot = np.linalg.solve(t.A, tau - t.b - t.g)
+    np.testing.assert_allclose(J_r @ vdot + E.T @ t.Jdotv, E.T @ F, atol=1e-8)
+    # ... and the elbow measure follows its own task: the null space is used.
+    assert abs(sings[0].gradient @ vdot) > 1e-3
+
+
+def test_hand_over_is_continuous_across_the_boundary(plant):
+    """The torque is continuous where the elbow and wrist weights switch on or saturate:
+    a 1e-7 rad change of q across |s| = ε and |s| = βε changes τ by < 1e-4 N·m."""
+    ctrl = _controller(plant)
+    model = Puma560Singularities(plant)
+    eps_e, beta = model.epsilons["elbow"], ControllerGains().blend
+    base = np.array([0.0, 0.3, 0.0, 0.1, 0.5, 0.0])
+    X_d = _pose(plant, base.copy() + [0, 0, Q3_STAR + 0.1, 0, 0, 0])
+    v = np.array([0.0, 0.1, -0.2, 0.0, 0.1, 0.0])
+    for s_target in (eps_e, beta * eps_e):
+        # q3 where s_e = d4 c3 + a3 s3 = s_target (on the bent side of the lock)
+        q3 = Q3_STAR + math.asin(s_target / math.hypot(0.4318, 0.0203))
+        taus = []
+        for dq in (-1e-7, 1e-7):
+            q = base.copy()
+            q[2] = q3 + dq
+            taus.append(_eval(ctrl, plant, q, v, X_d)[0])
+        assert np.max(np.abs(taus[1] - taus[0])) < 1e-4
+
+
+def test_composed_into_a_users_diagram():
+    """A user's own Diagram: own plant and control plant, a circular wrist-centre arc
+    that none of the scenarios uses; the arm tracks it to well under a millimetre."""
+    builder = DiagramBuilder()
+    plant = builder.AddSystem(MultibodyPlant(1e-3))
+    ds.add_puma560(plant)
+    plant.Finalize()
+    control_plant = MultibodyPlant(0.0)
+    ds.add_puma560(control_plant)
+    control_plant.Finalize()
+    q0 = np.array([0.3, 0.5, -1.0, 0.2, 0.7, 0.1])
+    X0 = _pose(control_plant, q0)
+    times = np.linspace(0.0, 1.0, 11)
+    poses = [
+        RigidTransform(X0.rotation(), X0.translation()
+                       + 0.05 * np.array([math.cos(a) - 1.0, math.sin(a), 0.0]))
+        for a in np.linspace(0.0, math.pi / 2, len(times))
+    ]
+    traj = PiecewisePose.MakeCubicLinearWithEndLinearVelocity(
+        times, poses, np.zeros(3), np.zeros(3)
+    )
+    ctrl, source = add_singularity_controller(
+        builder, plant, control_plant, control_plant.GetFrameByName("link6"), traj
+    )
+    assert isinstance(source, PoseTrajectorySource)
+    err_log = LogVectorOutput(ctrl.GetOutputPort("task_error"), builder, 0.0)
+    tau_log = LogVectorOutput(ctrl.GetOutputPort("actuation"), builder, 0.0)
+    diagram = builder.Build()
+    sim = Simulator(diagram)
+    root = sim.get_mutable_context()
+    plant.SetPositions(plant.GetMyMutableContextFromRoot(root), q0)
+    sim.AdvanceTo(1.2)
+    e = err_log.FindLog(root).data()
+    tau = tau_log.FindLog(root).data()
+    assert np.all(np.isfinite(tau))
+    assert np.max(np.linalg.norm(e[3:], axis=0)) < 2e-3  # m: the arc starts with a velocity
+    assert np.linalg.norm(e[3:, -1]) < 1e-3
+    assert np.max(np.linalg.norm(e[:3], axis=0)) < 5e-3  # rad
+
+
+def test_bad_construction_arguments(plant):
+    unfinalized = MultibodyPlant(0.0)
+    ds.add_puma560(unfinalized)
+    with pytest.raises(ValueError, match="finalized"):
+        SingularityController(unfinalized, unfinalized.GetFrameByName("link6"))
+    with pytest.raises(ValueError, match="kp_position"):
+        _controller(plant, gains=ControllerGains(kp_position=-1.0))
+    with pytest.raises(ValueError, match="kd_orientation"):
+        _controller(plant, gains=ControllerGains(kd_orientation=float("nan")))
+    with pytest.raises(ValueError, match="posture"):
+        _controller(plant, postures={"elbow": 0.5})
+    with pytest.raises(ValueError, match="p_EoEp_E"):
+        _controller(plant, p_EoEp_E=(0.0, 0.0))
+    with pytest.raises(ValueError, match="epsilon"):
+        Puma560Singularities(plant, epsilons={"elbow": 0.0})
