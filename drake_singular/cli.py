@@ -19,7 +19,9 @@ from dataclasses import dataclass
 from typing import Callable
 
 import drake_singular
+from drake_singular.analysis import analyze_add_arguments, analyze_cli
 from drake_singular.nullspace_3r import nullspace_3r_add_arguments, nullspace_3r_cli
+from drake_singular.scenario_cli import list_add_arguments, list_cli, run_add_arguments, run_cli
 
 PROG = "drake-singular"
 EXIT_USAGE = 2
@@ -37,10 +39,25 @@ class Subcommand:
 
 
 SUBCOMMANDS: dict[str, Subcommand] = {
+    "run": Subcommand(
+        help="simulate a scenario; write replay.html, figure.png, metrics.json, log.npz",
+        add_arguments=run_add_arguments,
+        run=run_cli,
+    ),
+    "list": Subcommand(
+        help="list the built-in scenarios, one line each",
+        add_arguments=list_add_arguments,
+        run=list_cli,
+    ),
     "nullspace-3r": Subcommand(
         help="paper Figs. 1-2: null-space motion of a 3R arm, J-bar vs pseudo-inverse projector",
         add_arguments=nullspace_3r_add_arguments,
         run=nullspace_3r_cli,
+    ),
+    "analyze": Subcommand(
+        help="rank, singular values and singularities (measure, type, direction) at one q",
+        add_arguments=analyze_add_arguments,
+        run=analyze_cli,
     ),
 }
 

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import math
+import numbers
+from dataclasses import fields
 
 import numpy as np
 from pydrake.common.value import AbstractValue
@@ -100,6 +102,9 @@ class SingularityController(LeafSystem):
             damping instead and sets ``input_fault``.
         effort_limits: |τ| limits (N·m) in generalized-velocity order; default the
             plant's actuator effort limits.
+        task_rows: the controlled rows of ``[ω; v]`` (default all six); e.g. ``(2, 3, 4)``
+            (ωz, vx, vy) for an arm moving in the horizontal plane. The other rows are
+            left free, like singular directions without a strategy.
     """
 
     def __init__(
@@ -114,6 +119,7 @@ class SingularityController(LeafSystem):
         control_period: float = 1e-3,
         on_invalid_input: str = "raise",
         effort_limits=None,
+        task_rows=None,
     ):
         super().__init__()
         if not isinstance(plant, MultibodyPlant):
@@ -138,22 +144,49 @@ class SingularityController(LeafSystem):
             raise ValueError(
                 f"on_invalid_input must be one of {_INVALID_INPUT_MODES}, got {on_invalid_input!r}"
             )
-        if not (math.isfinite(control_period) and control_period > 0):
-            raise ValueError(f"control_period must be > 0, got {control_period!r}")
+        if not (
+            isinstance(control_period, numbers.Real)
+            and math.isfinite(control_period)
+            and control_period > 0
+        ):
+            raise ValueError(f"control_period must be a number > 0 (s), got {control_period!r}")
         self._plant = plant
         self._frame_E = frame_E
         self._p = p
         self._n = plant.num_velocities()
         self._nq = plant.num_positions()
+        if task_rows is None:
+            task_rows = tuple(range(6))
+        task_rows = tuple(int(r) for r in task_rows)
+        if not task_rows or len(set(task_rows)) != len(task_rows) or not all(
+            0 <= r < 6 for r in task_rows
+        ):
+            raise ValueError(f"task_rows must be distinct indices into [ω; v] (0..5), got {task_rows}")
+        excluded_rows = tuple(r for r in range(6) if r not in task_rows)
         if singularities is None:
             from drake_singular.robots import is_puma560
 
-            if is_puma560(plant):
+            if is_puma560(plant) and not excluded_rows:
                 singularities = Puma560Singularities(plant)
             else:
                 from drake_singular.generic import GenericSingularities
 
-                singularities = GenericSingularities(plant, frame_E, p_EoEp_E=p)
+                singularities = GenericSingularities(
+                    plant, frame_E, p_EoEp_E=p, task_rows=task_rows
+                )
+        if not isinstance(singularities, SingularityModel):
+            raise ValueError(
+                f"singularities must be a SingularityModel, got {type(singularities).__name__}"
+            )
+        # A model evaluates frames of the plant it was built on (e.g. Puma560Singularities
+        # of a PUMA plant handed the 3R plant): it must be this plant.
+        model_plant = getattr(singularities, "_plant", None)
+        if model_plant is not None and model_plant is not plant:
+            raise ValueError(
+                f"singularities ({type(singularities).__name__}) was built for another plant "
+                f"({model_plant.num_positions()} positions), not this one "
+                f"({plant.num_positions()} positions); build it on the controller's plant"
+            )
         self._model = singularities
         self._names = tuple(singularities.names)
         k = len(self._names)
@@ -161,6 +194,11 @@ class SingularityController(LeafSystem):
         gains = ControllerGains() if gains is None else gains
         if not isinstance(gains, ControllerGains):
             raise ValueError(f"gains must be a ControllerGains, got {type(gains).__name__}")
+        for f in fields(gains):
+            # validate() accepts anything float() converts ("400", True); the law needs numbers.
+            val = getattr(gains, f.name)
+            if isinstance(val, bool) or not isinstance(val, numbers.Real):
+                raise ValueError(f"ControllerGains.{f.name} must be a number, got {val!r}")
         gains.validate()
         postures = dict(postures or {})
         for name, sign in postures.items():
@@ -168,7 +206,9 @@ class SingularityController(LeafSystem):
                 raise ValueError(f"posture for unknown singularity {name!r}; known: {self._names}")
             if sign not in (1, -1, 1.0, -1.0):
                 raise ValueError(f"posture for {name!r} must be +1 or -1, got {sign!r}")
-        self._config = StrategyConfig(gains=gains, postures=postures, dt=control_period)
+        self._config = StrategyConfig(
+            gains=gains, postures=postures, dt=control_period, excluded_rows=excluded_rows
+        )
         self._on_invalid = on_invalid_input
         self._limits = effort_limits_of(plant)
         if effort_limits is not None:
@@ -267,6 +307,10 @@ class SingularityController(LeafSystem):
         M = X.GetAsMatrix4()
         if not np.all(np.isfinite(M)):
             raise ValueError(f"input port 'X_WE_desired' has non-finite values:\n{M}")
+        # RigidTransform does not check its rotation in release builds.
+        R = M[:3, :3]
+        if not np.max(np.abs(R.T @ R - np.eye(3))) < 1e-6:
+            raise ValueError(f"input port 'X_WE_desired' has a non-orthonormal rotation:\n{R}")
         return np.asarray(x), X, np.asarray(V), np.asarray(A)
 
     def _calc_tick(self, context, abstract_value):
@@ -290,11 +334,19 @@ class SingularityController(LeafSystem):
             return
         terms = eval_opspace_terms(plant, pc, self._frame_E, self._p)
         sings = self._model.analyze(plant, pc, v)
-        result = singularity_torques(
+        holder.result = self._torque_law(terms, v, sings, X_d, V_d, A_d, held)
+
+    def _torque_law(self, terms, v, sings, X_d, V_d, A_d, held):
+        """The TickResult of one tick from the plant terms and the inputs.
+
+        Subclasses (the baselines of :mod:`drake_singular.baselines`) override this
+        to replace the singularity strategy and keep the ports, the input checks and
+        the diagnostics.
+        """
+        return singularity_torques(
             terms, v, sings, X_d, V_d, A_d, held, self._config,
             self._model.type1_targets, self._limits,
         )
-        holder.result = result
 
     def _hold_result(self, pc, v, held):
         from drake_singular.strategy import TickResult

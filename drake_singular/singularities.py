@@ -48,6 +48,8 @@ class Singularity:
         measure_bias: (d/dt ∂sᵢ/∂q)·v = vᵀ ∇²sᵢ v, the measure's bias acceleration.
         turn_axis: unit axis (W) about which null-space motion turns the direction
             (Type 2), or None.
+        reach_sign: Type 1: the sign (±1) of the displacement along ``direction`` that
+            null-space motion produces (second order), 0 if unknown.
     """
 
     name: str
@@ -60,6 +62,7 @@ class Singularity:
     direction_jacobian: np.ndarray | None = None
     measure_bias: float = 0.0
     turn_axis: np.ndarray | None = None
+    reach_sign: float = 0.0
 
     @property
     def active(self) -> bool:
@@ -166,7 +169,10 @@ class Puma560Singularities(SingularityModel):
         for k, val in (epsilons or {}).items():
             if k not in self.epsilons:
                 raise ValueError(f"unknown singularity {k!r} for the PUMA 560; known: {self.names}")
-            val = float(val)
+            try:
+                val = float(val)
+            except (TypeError, ValueError):
+                raise ValueError(f"epsilon for {k!r} must be a number > 0, got {val!r}") from None
             if not np.isfinite(val) or val <= 0:
                 raise ValueError(f"epsilon for {k!r} must be finite and > 0, got {val}")
             self.epsilons[k] = val
@@ -255,6 +261,7 @@ class Puma560Singularities(SingularityModel):
         dz4 = -_skew(z4) @ jw(self._frames["z4"])
         du_w = _unit_jacobian(w, -_skew(z4) @ dz3 + _skew(z3) @ dz4)
 
+        reach = {"elbow": -1.0 if f["g_e"] > 0 else 1.0}
         out = []
         for name, kind, typ, axis, daxis, turn in (
             ("elbow", TRANSLATIONAL, 1, u_e, du_e, None),
@@ -278,6 +285,7 @@ class Puma560Singularities(SingularityModel):
                     direction_jacobian=daxis,
                     measure_bias=float(v @ f["hessian"][name] @ v),
                     turn_axis=turn,
+                    reach_sign=reach.get(name, 0.0),
                 )
             )
         return out

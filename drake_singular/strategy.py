@@ -17,7 +17,6 @@ model and the desired motion, :func:`singularity_torques` returns the joint torq
   the rows that S keeps, so the blend does too.
 """
 
-from __future__ import annotations
 
 import itertools
 import math
@@ -26,7 +25,7 @@ from dataclasses import dataclass, field, fields
 import numpy as np
 
 from drake_singular.opspace import OpSpaceTerms, Task, prioritized_torques
-from drake_singular.singularities import ROTATIONAL, Singularity, singular_frame
+from drake_singular.singularities import ROTATIONAL, TRANSLATIONAL, Singularity, singular_frame
 
 
 @dataclass
@@ -146,6 +145,9 @@ class StrategyConfig:
     gains: ControllerGains = field(default_factory=ControllerGains)
     postures: dict = field(default_factory=dict)  # name -> +1/-1 when leaving sᵢ = 0
     dt: float = 1e-3  # control period (s)
+    # Task rows of [ω; v] that are not controlled (e.g. ωx, ωy, vz of a planar arm):
+    # deleted from the task like a singular direction, with no strategy of their own.
+    excluded_rows: tuple = ()
 
 
 def _type2_target(
@@ -201,6 +203,46 @@ def _type2_target(
     return math.cos(max_step) * base + math.sin(max_step) * ortho, alpha, d_perp
 
 
+def desired_task_acceleration(terms: OpSpaceTerms, X_desired, V_desired, A_desired, gains):
+    """(e, F*): the pose error ``[rotation vector; position]`` (rad, m) and the desired
+    task acceleration F* = ẍ_d + K_v (ẋ_d + sat(K_p/K_v e) − ẋ) (rad/s², m/s²), in W.
+
+    The error-driven part is velocity-saturated (Khatib 1987): a large error is caught
+    up at a bounded task speed (``max_catchup_*``) instead of a burst.
+    """
+    e = pose_error(X_desired, terms.X_WE)
+    Kp = np.r_[[gains.kp_orientation] * 3, [gains.kp_position] * 3]
+    Kd = np.r_[[gains.kd_orientation] * 3, [gains.kd_position] * 3]
+    catchup = (Kp / Kd) * e
+    for blk, vmax in ((slice(0, 3), gains.max_catchup_angular), (slice(3, 6), gains.max_catchup_linear)):
+        nrm = float(np.linalg.norm(catchup[blk]))
+        if nrm > vmax:
+            catchup[blk] *= vmax / nrm
+    return e, A_desired + Kd * (V_desired + catchup - terms.V_WE)
+
+
+def _type1_rate_targets(s: Singularity, V_desired, catchup, gains, dt):
+    """(s_d, ṡ_d, s̈_d) on the + side for a Type 1 singularity without a map from the
+    task to sᵢ (the generic model): rate control (paper §4.2).
+
+    The demanded motion along the direction (commanded twist plus the saturated error
+    term) either points where null-space motion can take the operational point
+    (``reach_sign``): leave the singularity at a rate that grows with the demand, up to
+    ``max_measure_rate``; or beyond it: drive sᵢ to 0. With no demand, hold sᵢ.
+    """
+    blk = slice(0, 3) if s.kind == ROTATIONAL else slice(3, 6)
+    demand = float(s.axis @ (V_desired[blk] + catchup[blk]))
+    m = abs(s.measure)
+    ref = 0.05  # m/s or rad/s: the demand at which the full exit rate is used
+    x = min(abs(demand) / ref, 1.0)
+    if s.reach_sign * demand > 0.0:
+        rate = gains.max_measure_rate * float(np.linalg.norm(s.gradient)) * x
+        return m + rate * dt, rate, 0.0
+    if s.reach_sign * demand < 0.0:
+        return (1.0 - x) * m, 0.0, 0.0
+    return m, 0.0, 0.0
+
+
 def singularity_torques(
     terms: OpSpaceTerms,
     v: np.ndarray,
@@ -230,18 +272,9 @@ def singularity_torques(
     n = v.shape[0]
     k = len(sings)
     A, b, g, J, Jdotv = terms.A, terms.b, terms.g, terms.J, terms.Jdotv
-    e = pose_error(X_desired, terms.X_WE)
     V = terms.V_WE
-    Kp = np.r_[[gains.kp_orientation] * 3, [gains.kp_position] * 3]
     Kd = np.r_[[gains.kd_orientation] * 3, [gains.kd_position] * 3]
-    # Velocity saturation of the error-driven part (Khatib 1987): a large error is
-    # caught up at a bounded task speed instead of a burst.
-    catchup = (Kp / Kd) * e
-    for blk, vmax in ((slice(0, 3), gains.max_catchup_angular), (slice(3, 6), gains.max_catchup_linear)):
-        nrm = float(np.linalg.norm(catchup[blk]))
-        if nrm > vmax:
-            catchup[blk] *= vmax / nrm
-    Fstar = A_desired + Kd * (V_desired + catchup - V)
+    e, Fstar = desired_task_acceleration(terms, X_desired, V_desired, A_desired, gains)
 
     measures = np.array([s.measure for s in sings])
     active = np.array([1.0 if s.active else 0.0 for s in sings])
@@ -261,7 +294,8 @@ def singularity_torques(
                 s.name, X_desired.translation(), V_desired[3:], A_desired[3:], 1.0
             )
             if tgt is None:
-                tgt = (0.0, 0.0, 0.0)
+                catchup = (Fstar - A_desired) / Kd + terms.V_WE - V_desired
+                tgt = _type1_rate_targets(s, V_desired, catchup, gains, config.dt)
             # The targets are odd in the posture sign. Keep the side the arm is on,
             # unless the desired motion leaves sᵢ = 0 (ṡ_d > 0 on the + side) from
             # within 0.1 ε of it: then the requested posture picks the side (§4.2).
@@ -287,11 +321,14 @@ def singularity_torques(
             ]
         else:
             if s.kind == ROTATIONAL:
-                demand = V_desired[:3] + (gains.kp_orientation / gains.kd_orientation) * e[:3]
+                demand = V_desired[:3]
                 turn_speed = gains.turn_angular_speed
             else:
-                demand = V_desired[3:] + (gains.kp_position / gains.kd_position) * e[3:]
+                demand = V_desired[3:]
                 turn_speed = gains.turn_linear_speed
+            # Only the *commanded* motion (the trajectory's twist) turns c: an error
+            # along c alone would make c chase its own error with large internal
+            # motions, which holding c is there to prevent (§4.1).
             target, alpha, d_perp = _type2_target(
                 s, held[i], demand, turn_speed, gains.max_turn_rate * config.dt
             )
@@ -317,6 +354,8 @@ def singularity_torques(
     Fstar = Fstar + fade
     damping = Task(np.eye(n), -gains.kd_null * v, np.zeros(n), rcond=1e-9)
     candidates = [i for i in range(k) if weights[i] > 0.0]
+    excluded_dirs = [np.eye(6)[r] for r in config.excluded_rows]
+    excluded_kinds = [ROTATIONAL if r < 3 else TRANSLATIONAL for r in config.excluded_rows]
     tau = np.zeros(n)
     for r in range(len(candidates) + 1):
         for S in itertools.combinations(candidates, r):
@@ -327,9 +366,11 @@ def singularity_torques(
                 continue
             order = sorted(S, key=lambda i: (sings[i].type, i))
             U, E = singular_frame(
-                [sings[i].direction for i in order], [sings[i].kind for i in order]
+                excluded_dirs + [sings[i].direction for i in order],
+                excluded_kinds + [sings[i].kind for i in order],
             )
-            tasks = [Task(E.T @ J, E.T @ Fstar, E.T @ Jdotv, rcond=0.0 if not S else 1e-10)]
+            exact = not S and not config.excluded_rows
+            tasks = [Task(E.T @ J, E.T @ Fstar, E.T @ Jdotv, rcond=0.0 if exact else 1e-10)]
             for i in order:
                 tasks.extend(strategy_tasks[i])
             tasks.append(damping)
