@@ -26,7 +26,23 @@ from drake_singular.opspace import (  # noqa: E402
     pinv_null_space_projector,
 )
 
+from drake_singular.strategy import ControllerGains  # noqa: E402
+from drake_singular.controller import (  # noqa: E402
+    PoseTrajectorySource,
+    SingularityController,
+    add_singularity_controller,
+)
+from drake_singular.singularities import Puma560Singularities, Singularity  # noqa: E402
+from drake_singular.simulation import run_scenario  # noqa: E402
+
 __all__ = [
+    "ControllerGains",
+    "PoseTrajectorySource",
+    "SingularityController",
+    "add_singularity_controller",
+    "Puma560Singularities",
+    "Singularity",
+    "run_scenario",
     "__version__",
     "PUMA560_JOINT_NAMES",
     "add_planar_3r",
