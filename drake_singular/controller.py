@@ -15,9 +15,16 @@ from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 
 from drake_singular.opspace import eval_opspace_terms
 from drake_singular.singularities import Puma560Singularities, SingularityModel
-from drake_singular.strategy import ControllerGains, StrategyConfig, singularity_torques
+from drake_singular.strategy import (
+    ControllerGains,
+    StrategyConfig,
+    blend_weight,
+    singularity_torques,
+)
 
 _INVALID_INPUT_MODES = ("raise", "hold")
+_EYE3 = np.eye(3)
+_EYE3.setflags(write=False)
 
 
 class _TickHolder:
@@ -97,9 +104,9 @@ class SingularityController(LeafSystem):
         postures: name → +1/−1, the sign of a Type 1 measure when leaving sᵢ = 0
             (for the PUMA elbow, ``elbow_posture_sign("up"|"down")``).
         control_period: period of the discrete update that holds Type 2 directions (s).
-        on_invalid_input: ``"raise"`` (default) raises on NaN/inf/wrong-size inputs,
-            naming the port; ``"hold"`` outputs gravity compensation plus joint
-            damping instead and sets ``input_fault``.
+        on_invalid_input: ``"raise"`` (default) raises on NaN/inf inputs (or a
+            non-orthonormal desired rotation), naming the port; ``"hold"`` outputs
+            gravity compensation plus joint damping instead and sets ``input_fault``.
         effort_limits: |τ| limits (N·m) in generalized-velocity order; default the
             plant's actuator effort limits.
         task_rows: the controlled rows of ``[ω; v]`` (default all six); e.g. ``(2, 3, 4)``
@@ -231,6 +238,18 @@ class SingularityController(LeafSystem):
         self._held_index = self.DeclareDiscreteState(3 * k)
         self.DeclarePeriodicDiscreteUpdateEvent(control_period, 0.0, self._update_held)
 
+        # The singularity analysis depends on the state alone. Its own cache entry lets
+        # the tick and the held-direction update share it: in a step Drake evaluates
+        # them at different (state, held, time) — the update after the plant has
+        # stepped — so a tick cache alone would run the analysis twice a step.
+        self._analysis = self.DeclareCacheEntry(
+            "singularity analysis",
+            ValueProducer(
+                allocate=lambda: AbstractValue.Make(_TickHolder(plant.CreateDefaultContext())),
+                calc=self._calc_analysis,
+            ),
+            {self._state_port.ticket()},
+        )
         self._tick = self.DeclareCacheEntry(
             "singularity control tick",
             ValueProducer(
@@ -243,6 +262,7 @@ class SingularityController(LeafSystem):
                 self._V_port.ticket(),
                 self._A_port.ticket(),
                 self.discrete_state_ticket(self._held_index),
+                self._analysis.ticket(),
             },
         )
         deps = {self._tick.ticket()}
@@ -302,14 +322,14 @@ class SingularityController(LeafSystem):
         V = self._V_port.Eval(context)
         A = self._A_port.Eval(context)
         for name, val in (("estimated_state", x), ("V_WE_desired", V), ("A_WE_desired", A)):
-            if not np.all(np.isfinite(val)):
+            if not np.isfinite(val).all():
                 raise ValueError(f"input port {name!r} has non-finite values: {np.asarray(val)}")
         M = X.GetAsMatrix4()
-        if not np.all(np.isfinite(M)):
+        if not np.isfinite(M).all():
             raise ValueError(f"input port 'X_WE_desired' has non-finite values:\n{M}")
         # RigidTransform does not check its rotation in release builds.
         R = M[:3, :3]
-        if not np.max(np.abs(R.T @ R - np.eye(3))) < 1e-6:
+        if not np.abs(R.T @ R - _EYE3).max() < 1e-6:
             raise ValueError(f"input port 'X_WE_desired' has a non-orthonormal rotation:\n{R}")
         return np.asarray(x), X, np.asarray(V), np.asarray(A)
 
@@ -333,8 +353,14 @@ class SingularityController(LeafSystem):
             holder.result = self._hold_result(pc, v, held)
             return
         terms = eval_opspace_terms(plant, pc, self._frame_E, self._p)
-        sings = self._model.analyze(plant, pc, v)
+        sings = self._analysis.Eval(context).result
         holder.result = self._torque_law(terms, v, sings, X_d, V_d, A_d, held)
+
+    def _calc_analysis(self, context, abstract_value):
+        holder = abstract_value.get_mutable_value()
+        x = np.asarray(self._state_port.Eval(context))
+        self._plant.SetPositionsAndVelocities(holder.plant_context, x)
+        holder.result = self._model.analyze(self._plant, holder.plant_context, x[self._nq:])
 
     def _torque_law(self, terms, v, sings, X_d, V_d, A_d, held):
         """The TickResult of one tick from the plant terms and the inputs.
@@ -365,8 +391,35 @@ class SingularityController(LeafSystem):
         return r
 
     def _update_held(self, context, discrete_state):
-        r = self._result(context)
-        discrete_state.get_mutable_vector(self._held_index).SetFromVector(r.held.reshape(-1))
+        held = None
+        if self._tick.is_out_of_date(context):
+            held = self._held_outside_neighbourhoods(context)
+        if held is None:
+            held = self._result(context).held
+        discrete_state.get_mutable_vector(self._held_index).SetFromVector(held.reshape(-1))
+
+    def _held_outside_neighbourhoods(self, context):
+        """The tick's ``held`` output without computing its torque, or None.
+
+        When no singularity has a positive strategy weight (|sᵢ| ≥ εᵢ for all), the
+        tick's held directions are each Type 2 direction's current axis (zeros for
+        Type 1) — independent of the held input and of the desired motion — so the
+        analysis alone gives them. Otherwise, and on invalid inputs (the tick handles
+        those), None.
+        """
+        try:
+            self._read_inputs(context)
+        except ValueError:
+            return None
+        sings = self._analysis.Eval(context).result
+        beta = self._config.gains.blend
+        held = np.zeros((self._k, 3))
+        for i, s in enumerate(sings):
+            if blend_weight(s.measure, s.epsilon, beta) > 0.0:
+                return None
+            if s.type == 2:
+                held[i] = s.axis
+        return held
 
 
 class PoseTrajectorySource(LeafSystem):

@@ -7,9 +7,11 @@ Notation (see docs of the project, and Chang & Khatib 1995):
   ``A v̇ + b + g = Γ``;
 - ``J`` (m×n): task Jacobian, ``Jdotv`` (m): the task bias acceleration J̇v.
 
-The functions take ``A`` and solve with it; none forms A⁻¹ explicitly. They raise
-``numpy.linalg.LinAlgError`` when ``J A⁻¹ Jᵀ`` is singular: near a kinematic
-singularity use the reduced Jacobian of :mod:`drake_singular.singularities`.
+The functions take ``A`` and solve with it (a Cholesky factorization; the
+prioritized hierarchy applies A⁻¹ = L⁻ᵀL⁻¹ from one factorization per call, A being
+a well-conditioned mass matrix). They raise ``numpy.linalg.LinAlgError`` when
+``J A⁻¹ Jᵀ`` is singular: near a kinematic singularity use the reduced Jacobian of
+:mod:`drake_singular.singularities`.
 """
 
 from __future__ import annotations
@@ -32,6 +34,15 @@ def _solve_spd(L: np.ndarray, B: np.ndarray) -> np.ndarray:
     return np.linalg.solve(L.T, y)
 
 
+def spd_inverse(M: np.ndarray) -> np.ndarray:
+    """(L Lᵀ)⁻¹ = L⁻ᵀ L⁻¹ of a symmetric positive definite M from its Cholesky factor
+    (one triangular solve and one product: the cheapest inverse for small n in numpy).
+    Raises ``numpy.linalg.LinAlgError`` if M is not positive definite."""
+    L = np.linalg.cholesky(M)
+    Linv = np.linalg.solve(L, np.eye(M.shape[0]))
+    return Linv.T @ Linv
+
+
 def ainv_jt(J: np.ndarray, A: np.ndarray) -> np.ndarray:
     """A⁻¹ Jᵀ (n×m), by a solve."""
     return np.linalg.solve(A, J.T)
@@ -45,9 +56,7 @@ def lambda_(J: np.ndarray, A: np.ndarray, *, Ainv_JT: np.ndarray | None = None) 
     if Ainv_JT is None:
         Ainv_JT = ainv_jt(J, A)
     inv_lambda = J @ Ainv_JT
-    inv_lambda = 0.5 * (inv_lambda + inv_lambda.T)
-    L = _cholesky(inv_lambda)
-    return _solve_spd(L, np.eye(J.shape[0]))
+    return spd_inverse(0.5 * (inv_lambda + inv_lambda.T))
 
 
 def dynamically_consistent_inverse(
@@ -162,19 +171,23 @@ def eval_opspace_terms(
 def _inverse_or_pinv(M: np.ndarray, rcond: float) -> np.ndarray:
     """Inverse of a symmetric positive semi-definite M; eigenvalues below
     ``rcond``·max(eig, 1) are dropped (a task direction the null space cannot reach)."""
+    return _inverse_or_pinv_exact(M, rcond)[0]
+
+
+def _inverse_or_pinv_exact(M: np.ndarray, rcond: float) -> tuple[np.ndarray, bool]:
+    """(:func:`_inverse_or_pinv` of M, whether it is the exact inverse by Cholesky)."""
     M = 0.5 * (M + M.T)
-    try:
-        if rcond <= 0:
-            L = np.linalg.cholesky(M)
-            return _solve_spd(L, np.eye(M.shape[0]))
-    except np.linalg.LinAlgError:
-        pass
+    if rcond <= 0:
+        try:
+            return spd_inverse(M), True
+        except np.linalg.LinAlgError:
+            pass
     w, V = np.linalg.eigh(M)
     keep = w > rcond * max(float(w[-1]) if w.size else 0.0, 1.0)
     if not np.any(keep):
-        return np.zeros_like(M)
+        return np.zeros_like(M), False
     Vk = V[:, keep]
-    return (Vk / w[keep]) @ Vk.T
+    return (Vk / w[keep]) @ Vk.T, False
 
 
 @dataclass
@@ -195,7 +208,9 @@ class Task:
     rcond: float = 0.0
 
 
-def prioritized_torques(A: np.ndarray, b: np.ndarray, tasks: "list[Task]") -> np.ndarray:
+def prioritized_torques(
+    A: np.ndarray, b: np.ndarray, tasks: "list[Task]", *, Ainv: np.ndarray | None = None
+) -> np.ndarray:
     """Torques (gravity excluded) that realize ``tasks`` in strict priority order.
 
     Level k acts only through the dynamically consistent null space of levels < k:
@@ -204,22 +219,56 @@ def prioritized_torques(A: np.ndarray, b: np.ndarray, tasks: "list[Task]") -> np
     acceleration is unchanged (paper eq. 3 applied recursively). With the
     first task the full, well-conditioned task this is Γ = Jᵀ(Λ F* + μ).
 
-    The caller adds gravity compensation g (so that A v̇ = Γ − b).
+    A level that is square (n rows) and exactly invertible (``rcond`` 0, Cholesky)
+    leaves no null space (Nᵀ = 0): the levels below it are skipped.
+
+    The caller adds gravity compensation g (so that A v̇ = Γ − b). ``Ainv``: A⁻¹ if
+    the caller has it (it is computed here otherwise, by Cholesky).
     """
     n = A.shape[0]
+    if Ainv is None:
+        Ainv = mass_matrix_inverse(A)
     tau = np.zeros(n)
-    NT = np.eye(n)
-    vdot = np.linalg.solve(A, -b)  # acceleration under the torques so far
-    for task in tasks:
-        if task.J.shape[0] == 0:
+    NT = None  # Nₚᵀ; None is the identity (no level above)
+    vdot = -(Ainv @ b)  # acceleration under the torques so far
+    last = len(tasks) - 1
+    for level, task in enumerate(tasks):
+        m = task.J.shape[0]
+        if m == 0:
             continue
-        JNt = NT @ task.J.T  # Nₚᵀ Jₖᵀ (n×m)
-        Ainv_JNt = np.linalg.solve(A, JNt)
+        JNt = task.J.T if NT is None else NT @ task.J.T  # Nₚᵀ Jₖᵀ (n×m)
+        Ainv_JNt = Ainv @ JNt
         M = task.J @ Ainv_JNt
-        Lam = _inverse_or_pinv(M, task.rcond)
+        Lam, exact = _inverse_or_pinv_exact(M, task.rcond)
         f = Lam @ (task.xdd - task.Jdotv - task.J @ vdot)
         tau += JNt @ f
+        if level == last or (exact and m == n):
+            break  # nothing below, or no null space left
         vdot += Ainv_JNt @ f
         # Nₚᵀ ← Nₚᵀ − J_{k|p}ᵀ J̄_{k|p}ᵀ with J_{k|p} = Jₖ Nₚ, J̄ = A⁻¹ J_{k|p}ᵀ Λ
-        NT = NT - JNt @ (Lam @ Ainv_JNt.T)
+        P = JNt @ (Lam @ Ainv_JNt.T)
+        NT = (np.eye(n) - P) if NT is None else (NT - P)
     return tau
+
+
+def osc_torques(
+    A: np.ndarray, b: np.ndarray, J: np.ndarray, xdd: np.ndarray, Jdotv: np.ndarray
+) -> np.ndarray:
+    """Γ = Jᵀ(Λ ẍ + μ) = Jᵀ Λ (ẍ − J̇v + J A⁻¹ b), gravity excluded (Khatib 1987).
+
+    One solve with A for [A⁻¹Jᵀ, A⁻¹b] and one Cholesky of J A⁻¹ Jᵀ; the first
+    level of :func:`prioritized_torques`, without the hierarchy. Raises
+    ``numpy.linalg.LinAlgError`` when J A⁻¹ Jᵀ is not positive definite.
+    """
+    X = np.linalg.solve(A, np.column_stack((J.T, b)))
+    M = J @ X[:, :-1]
+    Lam = spd_inverse(0.5 * (M + M.T))
+    return J.T @ (Lam @ (xdd - Jdotv + J @ X[:, -1]))
+
+
+def mass_matrix_inverse(A: np.ndarray) -> np.ndarray:
+    """A⁻¹ of a mass matrix by Cholesky (by LU if A is not numerically SPD)."""
+    try:
+        return spd_inverse(A)
+    except np.linalg.LinAlgError:
+        return np.linalg.inv(A)

@@ -237,6 +237,8 @@ def build_scenario_diagram(scenario: Scenario, controller: str = "singularity"):
     Returns a dict with the diagram and its parts.
     """
     if controller not in CONTROLLERS:
+        import drake_singular.baselines  # noqa: F401  (registers the baseline kinds)
+    if controller not in CONTROLLERS:
         raise ValueError(f"unknown controller {controller!r}; known: {sorted(CONTROLLERS)}")
     builder = DiagramBuilder()
     plant = builder.AddSystem(MultibodyPlant(scenario.time_step))

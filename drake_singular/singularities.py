@@ -19,6 +19,7 @@ rotational block), as in Chang & Khatib (1995), section 4.
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
@@ -111,8 +112,12 @@ class SingularityModel(ABC):
         return None
 
 
+_EYE3 = np.eye(3)
+_EYE3.setflags(write=False)
+
+
 def _unit(x: np.ndarray) -> tuple[np.ndarray, float]:
-    n = float(np.linalg.norm(x))
+    n = math.sqrt(float(x @ x))  # = np.linalg.norm(x), without its overhead
     return (x / n if n > 0 else x), n
 
 
@@ -121,7 +126,7 @@ def _unit_jacobian(x: np.ndarray, dx: np.ndarray) -> np.ndarray:
     u, n = _unit(x)
     if n == 0:
         return np.zeros_like(dx)
-    return (np.eye(3) - np.outer(u, u)) @ dx / n
+    return (_EYE3 - np.outer(u, u)) @ dx / n
 
 
 class Puma560Singularities(SingularityModel):
@@ -216,8 +221,9 @@ class Puma560Singularities(SingularityModel):
         grad["overhead"][i2] = -a2 * s2 + do23
         grad["overhead"][i3] = do23
         h23 = -a3 * c23 + d4 * s23
-        hess["overhead"][np.ix_([i2, i3], [i2, i3])] = h23
-        hess["overhead"][i2, i2] += -a2 * c2
+        H = hess["overhead"]
+        H[i2, i2] = h23 - a2 * c2
+        H[i2, i3] = H[i3, i2] = H[i3, i3] = h23
         grad["wrist"][i5] = np.cos(q5)
         hess["wrist"][i5, i5] = -s_w
         return {
@@ -255,7 +261,7 @@ class Puma560Singularities(SingularityModel):
         # overhead: z1; ż1 = ω_link2 × z1
         dz1 = -_skew(z1) @ jw(self._frames["o1"])
         # wrist: unit(z3 × z4)
-        w = np.cross(z3, z4)
+        w = _cross(z3, z4)
         u_w, _ = _unit(w)
         dz3 = -_skew(z3) @ jw(self._frames["z3"])
         dz4 = -_skew(z4) @ jw(self._frames["z4"])
@@ -327,6 +333,13 @@ class Puma560Singularities(SingularityModel):
                 ctx, self._plant.world_frame(), self._frames["o1"]
             ).translation().copy()
         return self._o1_cache
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a × b of 3-vectors (np.cross costs ~15 µs a call on small arrays)."""
+    return np.array(
+        (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+    )
 
 
 def _skew(a: np.ndarray) -> np.ndarray:

@@ -24,7 +24,13 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
-from drake_singular.opspace import OpSpaceTerms, Task, prioritized_torques
+from drake_singular.opspace import (
+    OpSpaceTerms,
+    Task,
+    mass_matrix_inverse,
+    osc_torques,
+    prioritized_torques,
+)
 from drake_singular.singularities import ROTATIONAL, TRANSLATIONAL, Singularity, singular_frame
 
 
@@ -203,6 +209,11 @@ def _type2_target(
     return math.cos(max_step) * base + math.sin(max_step) * ortho, alpha, d_perp
 
 
+def _per_row(angular: float, linear: float) -> np.ndarray:
+    """[a, a, a, l, l, l] (np.r_ costs ~20 µs a call; this ~1 µs)."""
+    return np.array((angular, angular, angular, linear, linear, linear), dtype=float)
+
+
 def desired_task_acceleration(terms: OpSpaceTerms, X_desired, V_desired, A_desired, gains):
     """(e, F*): the pose error ``[rotation vector; position]`` (rad, m) and the desired
     task acceleration F* = ẍ_d + K_v (ẋ_d + sat(K_p/K_v e) − ẋ) (rad/s², m/s²), in W.
@@ -211,11 +222,12 @@ def desired_task_acceleration(terms: OpSpaceTerms, X_desired, V_desired, A_desir
     up at a bounded task speed (``max_catchup_*``) instead of a burst.
     """
     e = pose_error(X_desired, terms.X_WE)
-    Kp = np.r_[[gains.kp_orientation] * 3, [gains.kp_position] * 3]
-    Kd = np.r_[[gains.kd_orientation] * 3, [gains.kd_position] * 3]
+    Kp = _per_row(gains.kp_orientation, gains.kp_position)
+    Kd = _per_row(gains.kd_orientation, gains.kd_position)
     catchup = (Kp / Kd) * e
     for blk, vmax in ((slice(0, 3), gains.max_catchup_angular), (slice(3, 6), gains.max_catchup_linear)):
-        nrm = float(np.linalg.norm(catchup[blk]))
+        c = catchup[blk]
+        nrm = math.sqrt(float(c @ c))  # = np.linalg.norm, without its overhead
         if nrm > vmax:
             catchup[blk] *= vmax / nrm
     return e, A_desired + Kd * (V_desired + catchup - terms.V_WE)
@@ -273,7 +285,7 @@ def singularity_torques(
     k = len(sings)
     A, b, g, J, Jdotv = terms.A, terms.b, terms.g, terms.J, terms.Jdotv
     V = terms.V_WE
-    Kd = np.r_[[gains.kd_orientation] * 3, [gains.kd_position] * 3]
+    Kd = _per_row(gains.kd_orientation, gains.kd_position)
     e, Fstar = desired_task_acceleration(terms, X_desired, V_desired, A_desired, gains)
 
     measures = np.array([s.measure for s in sings])
@@ -352,31 +364,21 @@ def singularity_torques(
                 along = (Fstar[blk] - damp) @ axis_
                 fade[blk] -= amount * along * axis_
     Fstar = Fstar + fade
-    damping = Task(np.eye(n), -gains.kd_null * v, np.zeros(n), rcond=1e-9)
     candidates = [i for i in range(k) if weights[i] > 0.0]
-    excluded_dirs = [np.eye(6)[r] for r in config.excluded_rows]
-    excluded_kinds = [ROTATIONAL if r < 3 else TRANSLATIONAL for r in config.excluded_rows]
-    tau = np.zeros(n)
-    for r in range(len(candidates) + 1):
-        for S in itertools.combinations(candidates, r):
-            wS = 1.0
-            for i in candidates:
-                wS *= weights[i] if i in S else (1.0 - weights[i])
-            if wS < 1e-12:
-                continue
-            order = sorted(S, key=lambda i: (sings[i].type, i))
-            U, E = singular_frame(
-                excluded_dirs + [sings[i].direction for i in order],
-                excluded_kinds + [sings[i].kind for i in order],
-            )
-            exact = not S and not config.excluded_rows
-            tasks = [Task(E.T @ J, E.T @ Fstar, E.T @ Jdotv, rcond=0.0 if exact else 1e-10)]
-            for i in order:
-                tasks.extend(strategy_tasks[i])
-            tasks.append(damping)
-            tau += wS * prioritized_torques(A, b, tasks)
+    tau = None
+    if not candidates and not config.excluded_rows and J.shape[0] == n:
+        # Outside every neighbourhood with a square task: plain OSC. (The general path
+        # below gives the same: its damping level has no null space left.)
+        try:
+            tau = osc_torques(A, b, J, Fstar, Jdotv)
+        except np.linalg.LinAlgError:
+            tau = None
+    if tau is None:
+        tau = _blended_torques(
+            A, b, J, Jdotv, Fstar, v, sings, weights, candidates, strategy_tasks, config
+        )
     tau = tau + g
-    finite = bool(np.all(np.isfinite(tau)))
+    finite = bool(np.isfinite(tau).all())
     if not finite:
         # Never emit NaN: fall back to gravity compensation and joint damping.
         tau = g - gains.kd_null * (A @ v)
@@ -395,3 +397,37 @@ def singularity_torques(
         held=new_held,
         finite=finite,
     )
+
+
+def _blended_torques(A, b, J, Jdotv, Fstar, v, sings, weights, candidates, strategy_tasks,
+                     config):
+    """Σ_S w_S Γ(S) over the subsets S of the candidate singularities (gravity excluded)."""
+    n = v.shape[0]
+    damping = Task(np.eye(n), -config.gains.kd_null * v, np.zeros(n), rcond=1e-9)
+    excluded_dirs = [np.eye(6)[r] for r in config.excluded_rows]
+    excluded_kinds = [ROTATIONAL if r < 3 else TRANSLATIONAL for r in config.excluded_rows]
+    tau = np.zeros(n)
+    Ainv = mass_matrix_inverse(A)  # one factorization for every subset
+    for r in range(len(candidates) + 1):
+        for S in itertools.combinations(candidates, r):
+            wS = 1.0
+            for i in candidates:
+                wS *= weights[i] if i in S else (1.0 - weights[i])
+            if wS < 1e-12:
+                continue
+            order = sorted(S, key=lambda i: (sings[i].type, i))
+            if S or config.excluded_rows:
+                U, E = singular_frame(
+                    excluded_dirs + [sings[i].direction for i in order],
+                    excluded_kinds + [sings[i].kind for i in order],
+                )
+            exact = not S and not config.excluded_rows
+            if exact:  # the singular frame is the identity: the full task as it is
+                tasks = [Task(J, Fstar, Jdotv, rcond=0.0)]
+            else:
+                tasks = [Task(E.T @ J, E.T @ Fstar, E.T @ Jdotv, rcond=1e-10)]
+            for i in order:
+                tasks.extend(strategy_tasks[i])
+            tasks.append(damping)
+            tau += wS * prioritized_torques(A, b, tasks, Ainv=Ainv)
+    return tau
