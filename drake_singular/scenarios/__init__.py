@@ -21,11 +21,33 @@ import typing
 from importlib import resources
 from pathlib import Path
 
-from pydrake.common.yaml import yaml_load_typed
+import yaml
+from pydrake.common.yaml import yaml_load, yaml_load_typed
 
 from drake_singular.strategy import ControllerGains
 
 ROBOTS = ("puma560", "planar_3r")
+
+#: The singularities a scenario of each robot may name (snap_to, along, rotate_about,
+#: epsilons, criteria), with their kind: the PUMA's analytic model. The planar 3R uses
+#: the numeric model, whose singularities have no fixed names to script.
+NAMED_SINGULARITIES = {
+    "puma560": {"elbow": "translational", "overhead": "translational", "wrist": "rotational"},
+    "planar_3r": {},
+}
+
+
+def _resolve_field_types(cls) -> None:
+    # yaml_load_typed reads each field's `type`; strategy.py postpones annotations, so
+    # ControllerGains' types are the strings "float" and a `gains:` mapping fails with
+    # a bare AssertionError. Resolve them to the real types once.
+    hints = typing.get_type_hints(cls)
+    for f in dataclasses.fields(cls):
+        if isinstance(f.type, str):
+            f.type = hints[f.name]
+
+
+_resolve_field_types(ControllerGains)
 
 
 @dataclasses.dataclass
@@ -47,10 +69,12 @@ class Waypoint:
     distance: float = 0.0
     until_singular: bool = False
     rotate_about: typing.Optional[str] = None
-    axis: typing.Optional[typing.List[float]] = None
+    # Optional[list[float]], not Optional[typing.List[float]]: drake 1.51's
+    # yaml_load_typed instantiates typing.List() for the latter and fails.
+    axis: typing.Optional[list[float]] = None
     angle: float = 0.0
-    position: typing.Optional[typing.List[float]] = None
-    rpy: typing.Optional[typing.List[float]] = None
+    position: typing.Optional[list[float]] = None
+    rpy: typing.Optional[list[float]] = None
 
 
 @dataclasses.dataclass
@@ -130,6 +154,13 @@ class Scenario:
             bad("time_step", f"must be in (0, 0.01] s, got {self.time_step}")
         if self.posture not in ("up", "down", "+", "-"):
             bad("posture", f"must be up, down, + or -, got {self.posture!r}")
+        named = NAMED_SINGULARITIES[self.robot]
+        translational = [k for k, kind in named.items() if kind == "translational"]
+        rotational = [k for k, kind in named.items() if kind == "rotational"]
+        for i, name in enumerate(self.snap_to):
+            if name not in named:
+                bad(f"snap_to[{i}]", f"{self.robot} has no singularity {name!r} to snap to; "
+                    f"known: {list(named)}")
         last = 0.0
         for i, w in enumerate(self.waypoints):
             key = f"waypoints[{i}]"
@@ -144,6 +175,16 @@ class Scenario:
                     bad(f"{key}.{k3}", f"needs 3 finite values, got {val}")
             if w.until_singular and w.along is None:
                 bad(f"{key}.until_singular", "needs 'along' (the singularity to move to)")
+            if w.along is not None and w.along not in translational:
+                bad(f"{key}.along", f"{w.along!r} is not a translational singularity of "
+                    f"{self.robot}; known: {translational}")
+            if w.until_singular and w.along != "elbow":
+                bad(f"{key}.until_singular", f"supported for along: elbow only, got {w.along!r}")
+            if w.rotate_about is not None and w.axis is None and w.rotate_about not in rotational:
+                bad(f"{key}.rotate_about", f"{w.rotate_about!r} is not a rotational singularity "
+                    f"of {self.robot}; known: {rotational}")
+            if w.axis is not None and not math.hypot(*w.axis) > 1e-9:
+                bad(f"{key}.axis", f"must be a non-zero vector, got {w.axis}")
             for k1 in ("distance", "angle"):
                 if not math.isfinite(getattr(w, k1)):
                     bad(f"{key}.{k1}", f"must be finite, got {getattr(w, k1)}")
@@ -156,8 +197,24 @@ class Scenario:
         if not (math.isfinite(self.torque_limit_scale) and self.torque_limit_scale > 0):
             bad("torque_limit_scale", f"must be > 0, got {self.torque_limit_scale}")
         for key, val in self.epsilons.items():
+            if key not in named:
+                bad(f"epsilons.{key}", f"{self.robot} has no singularity {key!r} with an "
+                    f"epsilon to set; known: {list(named)}")
             if not (math.isfinite(val) and val > 0):
                 bad(f"epsilons.{key}", f"must be > 0, got {val}")
+        c = self.criteria
+        for f in dataclasses.fields(Criteria):
+            val = getattr(c, f.name)
+            if isinstance(val, float) and not val >= 0:
+                bad(f"criteria.{f.name}", f"must be >= 0 or null, got {val}")
+        for key, val in c.final_abs_measure.items():
+            if key not in named or not val >= 0:
+                bad(f"criteria.final_abs_measure.{key}",
+                    f"needs a singularity of {self.robot} ({list(named)}) and a bound >= 0")
+        for i, key in enumerate(c.final_sign_matches_posture):
+            if key not in named:
+                bad(f"criteria.final_sign_matches_posture[{i}]",
+                    f"{self.robot} has no singularity {key!r}; known: {list(named)}")
         try:
             self.gains.validate()
         except ValueError as e:
@@ -183,10 +240,51 @@ def load_scenario_file(path) -> Scenario:
     if not path.is_file():
         raise FileNotFoundError(f"scenario file not found: {path}")
     try:
+        raw = yaml_load(filename=str(path))
+    except yaml.YAMLError as e:
+        raise ValueError(f"{path}: not valid YAML: {e}") from None
+    try:
         scenario = yaml_load_typed(schema=Scenario, filename=str(path))
-    except (RuntimeError, ValueError, TypeError) as e:
-        raise ValueError(f"{path}: {e}") from None
+    except Exception as e:  # Drake raises RuntimeError, TypeError, AssertionError, ...
+        key = _first_bad_key(raw)
+        where = f"{path}: key '{key}'" if key else f"{path}"
+        raise ValueError(f"{where}: {type(e).__name__}: {e}") from None
     return scenario.validate(where=str(path))
+
+
+def _first_bad_key(raw) -> "str | None":
+    """The dotted key of the first entry of ``raw`` that does not fit the Scenario schema.
+
+    yaml_load_typed's messages do not always say where (``could not convert string to
+    float: 'abc'``): load each top-level entry, then each item or sub-key, on its own.
+    """
+
+    def fits(tree) -> bool:
+        try:
+            yaml_load_typed(schema=Scenario, data=yaml.safe_dump(tree))
+        except Exception:
+            return False
+        return True
+
+    if not isinstance(raw, dict):
+        return None
+    for key, val in raw.items():
+        if fits({key: val}):
+            continue
+        if isinstance(val, list):
+            for i, item in enumerate(val):
+                if fits({key: [item]}):
+                    continue
+                for sub, x in item.items() if isinstance(item, dict) else ():
+                    if not fits({key: [{sub: x}]}):
+                        return f"{key}[{i}].{sub}"
+                return f"{key}[{i}]"
+        elif isinstance(val, dict):
+            for sub, x in val.items():
+                if not fits({key: {sub: x}}):
+                    return f"{key}.{sub}"
+        return str(key)
+    return None
 
 
 def load_scenario(name_or_path) -> Scenario:

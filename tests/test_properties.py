@@ -1,0 +1,108 @@
+"""Property tests (hypothesis) of the SingularityController's ``actuation``, no simulation.
+
+At random PUMA configurations — regular, and snapped exactly onto each single, double
+and triple singularity (``snap_to_singularities``; the overhead root in closed form, see
+``stress.snap_exactly``) — with random joint velocities,
+desired poses (up to 1 m and π rad away), twists, accelerations and random held Type 2
+directions in the discrete state, ``actuation`` (FixValue + Eval) is
+
+- finite and within the effort limits, every time, and produced by the control law
+  itself (its non-finite fallback is never needed);
+- at rest on the target (v = 0, desired = current pose, V = A = 0, nothing held) exactly
+  gravity compensation −τ_g(q), clipped to the limits — at every singularity too.
+
+Deterministic for CI: ``derandomize=True``; 8 × 20 + 8 × 5 = 200 examples.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from pydrake.common.eigen_geometry import AngleAxis
+from pydrake.math import RigidTransform, RotationMatrix
+
+from drake_singular.stress import SNAP_SETS, ActuationProbe, snap_exactly
+
+SETTINGS = dict(derandomize=True, deadline=None, database=None,
+                suppress_health_check=[HealthCheck.too_slow])
+
+
+@pytest.fixture(scope="module")
+def probe():
+    return ActuationProbe()
+
+
+def floats(lo, hi):
+    return st.floats(lo, hi, allow_nan=False, allow_infinity=False)
+
+
+def vectors(n, lo, hi):
+    return st.lists(floats(lo, hi), min_size=n, max_size=n).map(np.array)
+
+
+def held_direction():
+    """A unit 3-vector, or None (the singularity holds nothing yet)."""
+    unit = vectors(3, -1.0, 1.0).filter(lambda x: np.linalg.norm(x) > 1e-3).map(
+        lambda x: x / np.linalg.norm(x))
+    return st.one_of(st.none(), unit)
+
+
+def snapped(probe, q_raw, names):
+    q = snap_exactly(probe.plant, np.asarray(q_raw, float), names)
+    measures = probe.controller.singularity_model().factors(q)["measure"]
+    for name in names:  # exactly singular (to rounding)
+        assert abs(measures[name]) < 1e-12, (name, measures[name])
+    return q
+
+
+def label(names):
+    return "+".join(names) or "regular"
+
+
+@pytest.mark.parametrize("names", SNAP_SETS, ids=label)
+@settings(max_examples=20, **SETTINGS)
+@given(
+    q_raw=vectors(6, -math.pi, math.pi),
+    v=vectors(6, -3.0, 3.0),
+    offset=vectors(3, -1.0, 1.0),
+    rotation=vectors(3, -math.pi, math.pi),
+    V=vectors(6, -5.0, 5.0),
+    A=vectors(6, -50.0, 50.0),
+    scale=st.sampled_from([0.0, 1e-3, 0.1, 1.0]),
+    held=st.lists(held_direction(), min_size=3, max_size=3),
+)
+def test_actuation_is_finite_and_within_limits(probe, names, q_raw, v, offset, rotation,
+                                               V, A, scale, held):
+    q = snapped(probe, q_raw, names)
+    X = probe.pose(q)
+    angle = float(np.linalg.norm(rotation)) * scale
+    R = RotationMatrix(AngleAxis(angle, rotation / np.linalg.norm(rotation))) if angle > 0 \
+        else RotationMatrix()
+    X_d = RigidTransform(R @ X.rotation(), X.translation() + scale * offset)
+    H = np.array([np.zeros(3) if h is None else h for h in held])
+    tau = probe.actuation(q, scale * v, X_d, scale * V, scale * A, H)
+    assert tau.shape == (6,)
+    assert np.all(np.isfinite(tau)), tau
+    assert np.all(np.abs(tau) <= probe.actuator_limits), tau / probe.actuator_limits
+    assert probe.law_was_finite()
+    assert probe.controller.GetOutputPort("input_fault").Eval(probe.context)[0] == 0.0
+
+
+@pytest.mark.parametrize("names", SNAP_SETS, ids=label)
+@settings(max_examples=5, **SETTINGS)
+@given(q_raw=vectors(6, -math.pi, math.pi))
+def test_at_rest_on_target_the_torque_is_gravity_compensation(probe, names, q_raw):
+    q = snapped(probe, q_raw, names)
+    tau = probe.actuation(q, np.zeros(6), probe.pose(q), np.zeros(6), np.zeros(6), None)
+    pc = probe.plant.CreateDefaultContext()
+    probe.plant.SetPositions(pc, q)
+    g = np.clip(-probe.plant.CalcGravityGeneralizedForces(pc),
+                -probe.actuator_limits, probe.actuator_limits)
+    # Exactly at the elbow lock the desired measure is √(l3² − g²) of a point at full
+    # reach, i.e. the square root of a rounding error: up to ~2e-4 of a limit (measured).
+    err = np.abs(tau - g) / probe.actuator_limits
+    assert np.all(err <= 1e-3), err
