@@ -20,8 +20,12 @@ from typing import Callable
 
 import drake_singular
 from drake_singular.analysis import analyze_add_arguments, analyze_cli
+from drake_singular.bench import bench_add_arguments, bench_cli
 from drake_singular.nullspace_3r import nullspace_3r_add_arguments, nullspace_3r_cli
 from drake_singular.scenario_cli import list_add_arguments, list_cli, run_add_arguments, run_cli
+from drake_singular.stress import stress_add_arguments, stress_cli
+from drake_singular.sweep import sweep_add_arguments, sweep_cli
+from drake_singular.sweep_report import sweep_report_add_arguments, sweep_report_cli
 
 PROG = "drake-singular"
 EXIT_USAGE = 2
@@ -58,6 +62,29 @@ SUBCOMMANDS: dict[str, Subcommand] = {
         help="rank, singular values and singularities (measure, type, direction) at one q",
         add_arguments=analyze_add_arguments,
         run=analyze_cli,
+    ),
+    "sweep": Subcommand(
+        help="run a sweep spec's randomized cases in parallel (local processes or Dask); "
+        "one JSON row per case",
+        add_arguments=sweep_add_arguments,
+        run=sweep_cli,
+    ),
+    "sweep-report": Subcommand(
+        help="success rates, error and joint-rate percentiles and a plot from sweep rows",
+        add_arguments=sweep_report_add_arguments,
+        run=sweep_report_cli,
+    ),
+    "bench": Subcommand(
+        help="every scenario x every controller (ours and the baselines): metrics, pass/fail, "
+        "tick cost and scaling; markdown table and JSON",
+        add_arguments=bench_add_arguments,
+        run=bench_cli,
+    ),
+    "stress": Subcommand(
+        help="input faults, unreachable and too-fast commands, model error, a 60 s run "
+        "through the locks, random inputs: NaN, torque and boundedness report",
+        add_arguments=stress_add_arguments,
+        run=stress_cli,
     ),
 }
 

@@ -1,0 +1,303 @@
+"""Reports of sweep rows: ``drake-singular sweep-report rows.jsonl --markdown r.md --plot r.png``.
+
+From the JSON Lines rows of :func:`drake_singular.sweep.run_sweep`:
+
+- success rate per controller × singularity (a case succeeds when it ran without error
+  and met every acceptance criterion of its scenario);
+- percentiles (50 / 95 / max) of the max position error orthogonal to the active
+  singular directions (mm), of the max orientation error (mrad) and of the peak joint
+  rate (rad/s), over the cases that ran (an error row has no metrics);
+- the criteria most often missed, and the errors;
+- a figure (matplotlib, Agg canvas): success rate against the start's distance
+  |sᵢ(q0)| to the family's singularity, one panel per singularity, one line per
+  controller (the cases started exactly at it are the points at 0).
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+import math
+from pathlib import Path
+
+import numpy as np
+
+#: Report column → (row metric key, scale to the shown unit, unit).
+PERCENTILE_METRICS = {
+    "max position error ⟂ singular directions": ("max_orthogonal_error_m", 1e3, "mm"),
+    "max orientation error": ("max_orientation_error_rad", 1e3, "mrad"),
+    "peak joint rate": ("max_joint_speed_rad_s", 1.0, "rad/s"),
+}
+SINGULARITY_ORDER = ("elbow", "overhead", "wrist")
+MEASURE_UNITS = {"elbow": " (m)", "overhead": " (m)", "wrist": " = |sin q5|"}
+
+
+def _controllers(rows):
+    # The paper's controller first, the baselines in the spec's order (rows are written
+    # in the order cases finish, so order them by case index first).
+    ordered = sorted(rows, key=lambda r: (str(r.get("spec")), r.get("index", 0)))
+    seen = list(dict.fromkeys(r["controller"] for r in ordered))
+    return sorted(seen, key=lambda c: (c != "singularity", seen.index(c)))
+
+
+def _singularities(rows):
+    present = {r["singularity"] for r in rows}
+    return [s for s in SINGULARITY_ORDER if s in present] + sorted(present - set(SINGULARITY_ORDER))
+
+
+def _succeeded(row) -> bool:
+    return bool(row.get("passed")) and not row.get("error")
+
+
+def _metric(row, key) -> float:
+    m = row.get("metrics")
+    if not m:
+        return math.nan  # an error row: no metrics
+    v = m.get(key)
+    return math.inf if v is None else float(v)  # None: non-finite in the run
+
+
+def percentiles(values, qs=(50, 95, 100)) -> list:
+    """Percentiles (linear interpolation) of the finite-or-inf values; nan if none."""
+    v = np.sort(np.asarray([x for x in values if not math.isnan(x)], float))
+    if v.size == 0:
+        return [math.nan] * len(qs)
+    out = []
+    for q in qs:
+        pos = (v.size - 1) * q / 100.0
+        lo, hi = int(math.floor(pos)), int(math.ceil(pos))
+        if math.isinf(v[hi]):
+            out.append(v[hi] if pos == hi or math.isinf(v[lo]) else math.inf)
+        else:
+            out.append(float(v[lo] + (v[hi] - v[lo]) * (pos - lo)))
+    return out
+
+
+def summarize(rows) -> dict:
+    """Per (controller, singularity or ``"all"``): n, succeeded, errors, rate and, for each
+    of :data:`PERCENTILE_METRICS`, [p50, p95, max] in SI units."""
+    groups = collections.defaultdict(list)
+    for r in rows:
+        groups[(r["controller"], r["singularity"])].append(r)
+        groups[(r["controller"], "all")].append(r)
+    out = {}
+    for key, rs in groups.items():
+        ok = sum(_succeeded(r) for r in rs)
+        entry = {
+            "n": len(rs),
+            "succeeded": ok,
+            "errors": sum(bool(r.get("error")) for r in rs),
+            "rate": ok / len(rs),
+        }
+        for name, (metric, _, _) in PERCENTILE_METRICS.items():
+            entry[name] = percentiles([_metric(r, metric) for r in rs])
+        out[key] = entry
+    return out
+
+
+def _fmt(x, digits=3) -> str:
+    if math.isnan(x):
+        return "–"
+    if math.isinf(x):
+        return "∞"
+    return f"{x:.{digits}g}"
+
+
+def markdown_report(rows, *, source: str = "") -> str:
+    """The report as Markdown text."""
+    if not rows:
+        return "# Sweep report\n\nNo rows.\n"
+    summary = summarize(rows)
+    ctrls, sings = _controllers(rows), _singularities(rows)
+    types = {r["singularity"]: r.get("singularity_type") for r in rows}
+    specs = sorted({str(r.get("spec")) for r in rows})
+    head = [f"{s} (Type {types[s]})" for s in sings] + ["all"]
+    lines = [
+        f"# Sweep report: {', '.join(specs)}",
+        "",
+        f"{len(rows)} cases{f' from `{source}`' if source else ''}: "
+        f"{sum(_succeeded(r) for r in rows)} met every acceptance criterion, "
+        f"{sum(bool(r.get('error')) for r in rows)} ended in an error.",
+        "",
+        "## Success rate (every acceptance criterion met)",
+        "",
+        "| controller | " + " | ".join(head) + " |",
+        "|---|" + "---:|" * len(head),
+    ]
+    for c in ctrls:
+        cells = []
+        for s in sings + ["all"]:
+            e = summary.get((c, s))
+            cells.append(
+                "–" if e is None else f"{100 * e['rate']:.0f} % ({e['succeeded']}/{e['n']})"
+            )
+        lines.append(f"| {c} | " + " | ".join(cells) + " |")
+    for name, (_, scale, unit) in PERCENTILE_METRICS.items():
+        lines += [
+            "",
+            f"## {name.capitalize()} ({unit}): p50 / p95 / max",
+            "",
+            "| controller | " + " | ".join(head) + " |",
+            "|---|" + "---:|" * len(head),
+        ]
+        for c in ctrls:
+            cells = []
+            for s in sings + ["all"]:
+                e = summary.get((c, s))
+                cells.append("–" if e is None else " / ".join(_fmt(x * scale) for x in e[name]))
+            lines.append(f"| {c} | " + " | ".join(cells) + " |")
+    lines += [
+        "",
+        "## Criteria missed most often",
+        "",
+        "| controller | criterion: cases |",
+        "|---|---|",
+    ]
+    for c in ctrls:
+        counts = collections.Counter()
+        for r in rows:
+            if r["controller"] == c:
+                counts.update({f.split(" ")[0] for f in r.get("failures") or []})
+        text = ", ".join(f"{k}: {n}" for k, n in counts.most_common(4)) or "none"
+        lines.append(f"| {c} | {text} |")
+    errors = [r for r in rows if r.get("error")]
+    if errors:
+        lines += ["", f"## Errors ({len(errors)})", ""]
+        for r in sorted(errors, key=lambda r: r.get("index", 0))[:20]:
+            lines.append(
+                f"- `{r['case_id']}` {r.get('family')} / {r['controller']}: {str(r['error'])[:300]}"
+            )
+        if len(errors) > 20:
+            lines.append(f"- … and {len(errors) - 20} more")
+    lines.append("")
+    return "\n".join(lines)
+
+
+def success_by_distance(rows, singularity, *, bins: int = 4) -> dict:
+    """controller → (distance of each bin, success rate, cases) for one singularity.
+
+    The cases started exactly at the singularity make the first bin (distance 0); the
+    others are split into ``bins`` bins of equal count over |sᵢ(q0)|, shared by every
+    controller.
+    """
+    rs = [r for r in rows if r["singularity"] == singularity]
+    moved = np.sort([r["start_distance"] for r in rs if not r.get("start_exact")])
+    edges = np.unique(np.quantile(moved, np.linspace(0, 1, bins + 1))) if moved.size else []
+    out = {}
+    for c in _controllers(rs):
+        mine = [r for r in rs if r["controller"] == c]
+        groups = [[r for r in mine if r.get("start_exact")]]
+        for i in range(len(edges) - 1):
+            lo, hi = edges[i], edges[i + 1]
+            groups.append(
+                [
+                    r
+                    for r in mine
+                    if not r.get("start_exact")
+                    and (
+                        lo <= r["start_distance"] < hi
+                        or (i == len(edges) - 2 and r["start_distance"] == hi)
+                    )
+                ]
+            )
+        if len(edges) == 1:
+            groups.append([r for r in mine if not r.get("start_exact")])
+        pts = [
+            (
+                float(np.mean([r["start_distance"] for r in g])),
+                sum(_succeeded(r) for r in g) / len(g),
+                len(g),
+            )
+            for g in groups
+            if g
+        ]
+        out[c] = pts
+    return out
+
+
+def plot_success_vs_distance(rows, path) -> Path:
+    """Writes the success-rate-against-start-distance figure (PNG) to ``path``."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+    from matplotlib.lines import Line2D
+
+    sings = _singularities(rows)
+    types = {r["singularity"]: r.get("singularity_type") for r in rows}
+    fig = Figure(figsize=(4.2 * max(1, len(sings)), 3.8), layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(1, max(1, len(sings)), squeeze=False)[0]
+    # One colour and marker per controller in every panel; the legend has them all.
+    markers, colours = "osD^v<>ph*", [f"C{i}" for i in range(10)]
+    style = {c: (markers[i % 10], colours[i % 10]) for i, c in enumerate(_controllers(rows))}
+    for ax, s in zip(axes, sings, strict=False):  # no rows: one empty panel
+        for c, pts in success_by_distance(rows, s).items():
+            if pts:
+                x, y, _ = zip(*pts, strict=True)
+                marker, colour = style[c]
+                ax.plot(x, np.asarray(y) * 100, marker=marker, color=colour, label=c)
+        ax.set_title(f"{s} (Type {types[s]})")
+        ax.set_xlabel(f"start distance |s_{s}(q0)|{MEASURE_UNITS.get(s, '')}")
+        ax.set_ylim(-5, 105)
+        ax.grid(True, alpha=0.3)
+    axes[0].set_ylabel("success rate (%)")
+    handles = [Line2D([], [], marker=m, color=col, label=c) for c, (m, col) in style.items()]
+    axes[-1].legend(handles=handles, fontsize="small", loc="best")
+    fig.suptitle("Sweep: all acceptance criteria met vs. start distance to the singularity")
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    return path
+
+
+# -- command line ------------------------------------------------------------------------
+
+
+def sweep_report_add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("path", metavar="PATH", type=Path, help="JSON Lines rows of a sweep")
+    parser.add_argument(
+        "--markdown", metavar="OUT.md", type=Path, help="write the report here (default: print it)"
+    )
+    parser.add_argument(
+        "--plot",
+        metavar="OUT.png",
+        type=Path,
+        help="write the success-vs-start-distance figure here",
+    )
+    parser.add_argument(
+        "--spec",
+        metavar="SPEC",
+        help="only the rows of this sweep spec's current cases (drops rows left over "
+        "from an earlier version of the spec)",
+    )
+
+
+def sweep_report_cli(args: argparse.Namespace) -> int:
+    from drake_singular.cli import UsageError
+    from drake_singular.sweep import read_rows
+
+    if not args.path.is_file():
+        raise UsageError(f"no such file: {args.path}")
+    try:
+        rows = read_rows(args.path)
+    except ValueError as e:
+        raise UsageError(str(e)) from None
+    if args.spec:
+        from drake_singular.sweep import expand_cases, load_sweep_spec
+
+        try:
+            spec = load_sweep_spec(args.spec, check_controllers=False)
+        except (ValueError, FileNotFoundError) as e:
+            raise UsageError(str(e)) from None
+        ids = {c.case_id for c in expand_cases(spec)}
+        rows = [r for r in rows if r.get("case_id") in ids]
+    if not rows:
+        raise UsageError(f"{args.path} has no rows" + (f" of {args.spec}" if args.spec else ""))
+    text = markdown_report(rows, source=str(args.path))
+    if args.markdown:
+        args.markdown.parent.mkdir(parents=True, exist_ok=True)
+        args.markdown.write_text(text)
+    else:
+        print(text)
+    if args.plot:
+        plot_success_vs_distance(rows, args.plot)
+    return 0
