@@ -8,12 +8,10 @@ singular directions.
 
 __version__ = "0.1.0"
 
-from drake_singular.robots import (  # noqa: E402
-    PUMA560_JOINT_NAMES,
-    add_planar_3r,
-    add_puma560,
-    model_path,
-    package_map_with_models,
+from drake_singular.controller import (  # noqa: E402
+    PoseTrajectorySource,
+    SingularityController,
+    add_singularity_controller,
 )
 from drake_singular.opspace import (  # noqa: E402
     OpSpaceTerms,
@@ -25,15 +23,16 @@ from drake_singular.opspace import (  # noqa: E402
     p_gravity,
     pinv_null_space_projector,
 )
-
-from drake_singular.strategy import ControllerGains  # noqa: E402
-from drake_singular.controller import (  # noqa: E402
-    PoseTrajectorySource,
-    SingularityController,
-    add_singularity_controller,
+from drake_singular.robots import (  # noqa: E402
+    PUMA560_JOINT_NAMES,
+    add_planar_3r,
+    add_puma560,
+    model_path,
+    package_map_with_models,
 )
-from drake_singular.singularities import Puma560Singularities, Singularity  # noqa: E402
 from drake_singular.simulation import run_scenario  # noqa: E402
+from drake_singular.singularities import Puma560Singularities, Singularity  # noqa: E402
+from drake_singular.strategy import ControllerGains  # noqa: E402
 
 __all__ = [
     "ControllerGains",

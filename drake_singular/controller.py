@@ -13,7 +13,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import Frame
 from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 
-from drake_singular.opspace import eval_opspace_terms
+from drake_singular.opspace import check_operational_point, eval_opspace_terms
 from drake_singular.singularities import Puma560Singularities, SingularityModel
 from drake_singular.strategy import (
     ControllerGains,
@@ -133,20 +133,7 @@ class SingularityController(LeafSystem):
             raise ValueError(f"plant must be a MultibodyPlant, got {type(plant).__name__}")
         if not plant.is_finalized():
             raise ValueError("plant must be finalized (call plant.Finalize()) before use")
-        if not isinstance(frame_E, Frame):
-            raise ValueError(f"frame_E must be a Frame, got {type(frame_E).__name__}")
-        try:
-            same = plant.get_frame(frame_E.index()) is frame_E or (
-                plant.get_frame(frame_E.index()).name() == frame_E.name()
-                and frame_E.GetParentPlant() is plant
-            )
-        except Exception:
-            same = False
-        if not same:
-            raise ValueError(f"frame_E {frame_E.name()!r} is not a frame of this plant")
-        p = np.asarray(p_EoEp_E, dtype=float)
-        if p.shape != (3,) or not np.all(np.isfinite(p)):
-            raise ValueError(f"p_EoEp_E must be 3 finite numbers, got {p_EoEp_E!r}")
+        p = check_operational_point(plant, frame_E, p_EoEp_E)
         if on_invalid_input not in _INVALID_INPUT_MODES:
             raise ValueError(
                 f"on_invalid_input must be one of {_INVALID_INPUT_MODES}, got {on_invalid_input!r}"
@@ -165,10 +152,14 @@ class SingularityController(LeafSystem):
         if task_rows is None:
             task_rows = tuple(range(6))
         task_rows = tuple(int(r) for r in task_rows)
-        if not task_rows or len(set(task_rows)) != len(task_rows) or not all(
-            0 <= r < 6 for r in task_rows
+        if (
+            not task_rows
+            or len(set(task_rows)) != len(task_rows)
+            or not all(0 <= r < 6 for r in task_rows)
         ):
-            raise ValueError(f"task_rows must be distinct indices into [ω; v] (0..5), got {task_rows}")
+            raise ValueError(
+                f"task_rows must be distinct indices into [ω; v] (0..5), got {task_rows}"
+            )
         excluded_rows = tuple(r for r in range(6) if r not in task_rows)
         if singularities is None:
             from drake_singular.robots import is_puma560
@@ -267,32 +258,44 @@ class SingularityController(LeafSystem):
         )
         deps = {self._tick.ticket()}
         self.DeclareVectorOutputPort(
-            "actuation", nu, lambda c, o: o.SetFromVector(self._B.T @ self._result(c).tau),
+            "actuation",
+            nu,
+            lambda c, o: o.SetFromVector(self._B.T @ self._result(c).tau),
             prerequisites_of_calc=deps,
         )
         self.DeclareVectorOutputPort(
-            "singularity_measures", k, lambda c, o: o.SetFromVector(self._result(c).measures),
+            "singularity_measures",
+            k,
+            lambda c, o: o.SetFromVector(self._result(c).measures),
             prerequisites_of_calc=deps,
         )
         self.DeclareVectorOutputPort(
-            "singularity_active", k, lambda c, o: o.SetFromVector(self._result(c).active),
+            "singularity_active",
+            k,
+            lambda c, o: o.SetFromVector(self._result(c).active),
             prerequisites_of_calc=deps,
         )
         self.DeclareVectorOutputPort(
-            "singular_directions", 6 * k,
+            "singular_directions",
+            6 * k,
             lambda c, o: o.SetFromVector(self._result(c).directions.reshape(-1)),
             prerequisites_of_calc=deps,
         )
         self.DeclareVectorOutputPort(
-            "task_error", 6, lambda c, o: o.SetFromVector(self._result(c).task_error),
+            "task_error",
+            6,
+            lambda c, o: o.SetFromVector(self._result(c).task_error),
             prerequisites_of_calc=deps,
         )
         self.DeclareVectorOutputPort(
-            "actuation_clipped", nu, lambda c, o: o.SetFromVector(self._B.T @ self._result(c).clipped),
+            "actuation_clipped",
+            nu,
+            lambda c, o: o.SetFromVector(self._B.T @ self._result(c).clipped),
             prerequisites_of_calc=deps,
         )
         self.DeclareVectorOutputPort(
-            "input_fault", 1,
+            "input_fault",
+            1,
             lambda c, o: o.SetFromVector([1.0 if self._result(c).fault else 0.0]),
             prerequisites_of_calc=deps,
         )
@@ -348,7 +351,7 @@ class SingularityController(LeafSystem):
             x = np.where(np.isfinite(x), x, 0.0)
         pc = holder.plant_context
         plant.SetPositionsAndVelocities(pc, x)
-        v = x[self._nq:]
+        v = x[self._nq :]
         if fault:
             holder.result = self._hold_result(pc, v, held)
             return
@@ -360,7 +363,7 @@ class SingularityController(LeafSystem):
         holder = abstract_value.get_mutable_value()
         x = np.asarray(self._state_port.Eval(context))
         self._plant.SetPositionsAndVelocities(holder.plant_context, x)
-        holder.result = self._model.analyze(self._plant, holder.plant_context, x[self._nq:])
+        holder.result = self._model.analyze(self._plant, holder.plant_context, x[self._nq :])
 
     def _torque_law(self, terms, v, sings, X_d, V_d, A_d, held):
         """The TickResult of one tick from the plant terms and the inputs.
@@ -370,8 +373,16 @@ class SingularityController(LeafSystem):
         the diagnostics.
         """
         return singularity_torques(
-            terms, v, sings, X_d, V_d, A_d, held, self._config,
-            self._model.type1_targets, self._limits,
+            terms,
+            v,
+            sings,
+            X_d,
+            V_d,
+            A_d,
+            held,
+            self._config,
+            self._model.type1_targets,
+            self._limits,
         )
 
     def _hold_result(self, pc, v, held):
@@ -384,9 +395,16 @@ class SingularityController(LeafSystem):
         tau_c = np.clip(tau, -self._limits, self._limits)
         k = self._k
         r = TickResult(
-            tau=tau_c, tau_unclipped=tau, clipped=(np.abs(tau) > self._limits).astype(float),
-            task_error=np.zeros(6), measures=np.zeros(k), active=np.zeros(k),
-            weights=np.zeros(k), directions=np.zeros((k, 6)), held=held.copy(), fault=True,
+            tau=tau_c,
+            tau_unclipped=tau,
+            clipped=(np.abs(tau) > self._limits).astype(float),
+            task_error=np.zeros(6),
+            measures=np.zeros(k),
+            active=np.zeros(k),
+            weights=np.zeros(k),
+            directions=np.zeros((k, 6)),
+            held=held.copy(),
+            fault=True,
         )
         return r
 
@@ -443,13 +461,13 @@ class PoseTrajectorySource(LeafSystem):
         from pydrake.trajectories import PiecewisePose
 
         if not isinstance(trajectory, PiecewisePose):
-            raise ValueError(
-                f"trajectory must be a PiecewisePose, got {type(trajectory).__name__}"
-            )
+            raise ValueError(f"trajectory must be a PiecewisePose, got {type(trajectory).__name__}")
         self._traj = trajectory
         self._t0, self._t1 = trajectory.start_time(), trajectory.end_time()
         self.DeclareAbstractOutputPort(
-            "X_WE", lambda: AbstractValue.Make(RigidTransform()), self._calc_X,
+            "X_WE",
+            lambda: AbstractValue.Make(RigidTransform()),
+            self._calc_X,
             prerequisites_of_calc={self.time_ticket()},
         )
         self.DeclareVectorOutputPort(
@@ -497,7 +515,9 @@ def add_singularity_controller(
 
     Returns (controller, source).
     """
-    controller = builder.AddSystem(SingularityController(control_plant, frame_E, **controller_kwargs))
+    controller = builder.AddSystem(
+        SingularityController(control_plant, frame_E, **controller_kwargs)
+    )
     controller.set_name(name)
     source = builder.AddSystem(PoseTrajectorySource(trajectory))
     source.set_name(f"{name}_trajectory")

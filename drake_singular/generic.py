@@ -96,6 +96,7 @@ import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import Frame, JacobianWrtVariable, RevoluteJoint
 
+from drake_singular.opspace import check_operational_point
 from drake_singular.singularities import (
     ROTATIONAL,
     TRANSLATIONAL,
@@ -191,17 +192,7 @@ class GenericSingularities(SingularityModel):
                 "GenericSingularities needs q̇ = v (revolute/prismatic joints only); the plant "
                 f"has {plant.num_positions()} positions and {plant.num_velocities()} velocities"
             )
-        if not isinstance(frame_E, Frame):
-            raise ValueError(f"frame_E must be a Frame, got {type(frame_E).__name__}")
-        try:
-            same = plant.get_frame(frame_E.index()) is frame_E
-        except Exception:
-            same = False
-        if not same:
-            raise ValueError(f"frame_E {frame_E.name()!r} is not a frame of this plant")
-        p = np.asarray(p_EoEp_E, dtype=float)
-        if p.shape != (3,) or not np.all(np.isfinite(p)):
-            raise ValueError(f"p_EoEp_E must be 3 finite numbers, got {p_EoEp_E!r}")
+        p = check_operational_point(plant, frame_E, p_EoEp_E)
         n = plant.num_velocities()
         rows = self._validate_rows(task_rows, n)
         self._eps = {}

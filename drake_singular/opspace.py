@@ -117,6 +117,26 @@ def pinv_null_space_projector(J: np.ndarray) -> np.ndarray:
     return np.eye(J.shape[1]) - J.T @ Jplus.T
 
 
+def check_operational_point(plant: MultibodyPlant, frame_E, p_EoEp_E) -> np.ndarray:
+    """Validates that ``frame_E`` is a frame of ``plant`` and ``p_EoEp_E`` 3 finite numbers
+    (m); returns the point as an array. Raises ValueError naming the bad value."""
+    if not isinstance(frame_E, Frame):
+        raise ValueError(f"frame_E must be a Frame, got {type(frame_E).__name__}")
+    try:
+        same = plant.get_frame(frame_E.index()) is frame_E or (
+            plant.get_frame(frame_E.index()).name() == frame_E.name()
+            and frame_E.GetParentPlant() is plant
+        )
+    except Exception:
+        same = False
+    if not same:
+        raise ValueError(f"frame_E {frame_E.name()!r} is not a frame of this plant")
+    p = np.asarray(p_EoEp_E, dtype=float)
+    if p.shape != (3,) or not np.all(np.isfinite(p)):
+        raise ValueError(f"p_EoEp_E must be 3 finite numbers, got {p_EoEp_E!r}")
+    return p
+
+
 @dataclass
 class OpSpaceTerms:
     """What a controller needs from the plant at one state, in the world frame W.

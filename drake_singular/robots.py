@@ -67,9 +67,7 @@ def _add_welded(plant: MultibodyPlant, url: str, model_name: str | None) -> Mode
     (instance,) = parser.AddModels(url=url)
     if model_name is not None:
         plant.RenameModelInstance(instance, model_name)
-    plant.WeldFrames(
-        plant.world_frame(), plant.GetFrameByName("base", instance), RigidTransform()
-    )
+    plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("base", instance), RigidTransform())
     return instance
 
 
@@ -111,7 +109,7 @@ def joint_effort_limits(plant: MultibodyPlant) -> "list[float]":
 
 
 def is_puma560(plant: MultibodyPlant) -> bool:
-    """True if ``plant`` holds exactly one PUMA 560 (by its body and joint names) and nothing else movable."""
+    """True if ``plant`` is exactly one PUMA 560 (6 positions, its joint and body names)."""
     if plant.num_positions() != 6:
         return False
     try:

@@ -25,11 +25,18 @@ def list_cli(args: argparse.Namespace) -> int:
 def run_add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("name", nargs="?", help="built-in scenario (see `drake-singular list`)")
     parser.add_argument("--scenario-file", metavar="YAML", help="run a scenario file instead")
-    parser.add_argument("--controller", default="singularity",
-                        help="controller kind (default: singularity; `bench` lists the others)")
+    parser.add_argument(
+        "--controller",
+        default="singularity",
+        help="controller kind (default: singularity; `bench` lists the others)",
+    )
     parser.add_argument("--posture", choices=("up", "down"), help="override the elbow posture")
-    parser.add_argument("--out", metavar="DIR", default="out",
-                        help="folder for replay.html, figure.png, metrics.json, log.npz (default: out)")
+    parser.add_argument(
+        "--out",
+        metavar="DIR",
+        default="out",
+        help="folder for replay.html, figure.png, metrics.json, log.npz (default: out)",
+    )
     parser.add_argument("--html", metavar="PATH", help="replay file (default: DIR/replay.html)")
     parser.add_argument("--plot", metavar="PATH", help="figure (default: DIR/figure.png)")
     parser.add_argument("--json", metavar="PATH", help="metrics (default: DIR/metrics.json)")
@@ -72,8 +79,13 @@ class _Progress:
         if enabled and sys.stderr.isatty():
             from tqdm import tqdm
 
-            self._bar = tqdm(total=1.0, desc=label, unit="s sim", leave=False,
-                             bar_format="{l_bar}{bar}| {n:.2f}/{total:.2f} s sim [{elapsed}<{remaining}]")
+            self._bar = tqdm(
+                total=1.0,
+                desc=label,
+                unit="s sim",
+                leave=False,
+                bar_format="{l_bar}{bar}| {n:.2f}/{total:.2f} s sim [{elapsed}<{remaining}]",
+            )
         self._last = 0.0
 
     def __call__(self, t, duration):
@@ -108,8 +120,12 @@ def run_cli(args: argparse.Namespace) -> int:
     for p in paths.values():
         p.parent.mkdir(parents=True, exist_ok=True)
     result = run_and_write(
-        scenario, controller=args.controller, posture=args.posture, paths=paths,
-        replay=not args.no_replay, quiet=args.quiet,
+        scenario,
+        controller=args.controller,
+        posture=args.posture,
+        paths=paths,
+        replay=not args.no_replay,
+        quiet=args.quiet,
     )
     print(summary_paragraph(result.metrics))
     written = [str(p) for k, p in paths.items() if not (k == "html" and args.no_replay)]
@@ -117,8 +133,9 @@ def run_cli(args: argparse.Namespace) -> int:
     return 0 if result.passed else 1
 
 
-def run_and_write(scenario, *, controller="singularity", posture=None, paths, replay=True,
-                  quiet=True):
+def run_and_write(
+    scenario, *, controller="singularity", posture=None, paths, replay=True, quiet=True
+):
     """Runs ``scenario`` and writes the metrics JSON, the log, the figure and the replay."""
     from drake_singular.cli import UsageError
     from drake_singular.plots import plot_scenario
@@ -137,8 +154,10 @@ def run_and_write(scenario, *, controller="singularity", posture=None, paths, re
         progress.close()
     paths["json"].write_text(json.dumps(result.metrics, indent=2, default=float) + "\n")
     save_log(result.log, paths["log"])
-    title = (f"{result.metrics['scenario']} — {controller} controller, posture "
-             f"{result.metrics['posture']}")
+    title = (
+        f"{result.metrics['scenario']} — {controller} controller, posture "
+        f"{result.metrics['posture']}"
+    )
     plot_scenario(result.log, paths["plot"], title=title)
     if replay:
         from drake_singular.replay import write_replay_html

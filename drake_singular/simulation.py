@@ -105,7 +105,8 @@ def build_trajectory(scenario: Scenario, control_plant, q0) -> PiecewisePose:
             if w.along not in sings or sings[w.along].kind == ROTATIONAL:
                 raise ValueError(
                     f"waypoints[{i}].along: {w.along!r} is not a translational singularity "
-                    f"of {scenario.robot}; known: {[k for k, s in sings.items() if s.kind != 'rotational']}"
+                    f"of {scenario.robot}; known: "
+                    f"{[k for k, s in sings.items() if s.kind != 'rotational']}"
                 )
             u = sings[w.along].axis
             distance = w.distance
@@ -158,7 +159,11 @@ def smooth_pose_trajectory(times, poses, knot_period: float = 0.025) -> Piecewis
     from pydrake.common.eigen_geometry import Quaternion
 
     ts, Xs = [times[0]], [poses[0]]
-    for (t0, X0), (t1, X1) in zip(zip(times, poses), zip(times[1:], poses[1:])):
+    for (t0, X0), (t1, X1) in zip(
+        zip(times[:-1], poses[:-1], strict=True),
+        zip(times[1:], poses[1:], strict=True),
+        strict=True,
+    ):
         m = max(2, int(math.ceil((t1 - t0) / knot_period)))
         q0, q1 = X0.rotation().ToQuaternion(), X1.rotation().ToQuaternion()
         for j in range(1, m + 1):
@@ -256,9 +261,11 @@ def build_scenario_diagram(scenario: Scenario, controller: str = "singularity"):
     plant.Finalize()
     control_plant = make_control_plant(scenario.robot)
     frame = operational_frame(control_plant, scenario.robot)
-    q0 = snap_to_singularities(control_plant, scenario.q0, scenario.snap_to) if (
-        scenario.robot == "puma560"
-    ) else np.asarray(scenario.q0, float)
+    q0 = (
+        snap_to_singularities(control_plant, scenario.q0, scenario.snap_to)
+        if (scenario.robot == "puma560")
+        else np.asarray(scenario.q0, float)
+    )
     trajectory = build_trajectory(scenario, control_plant, q0)
     limits = effort_limits_of(control_plant) * scenario.torque_limit_scale
     ctrl = builder.AddSystem(CONTROLLERS[controller](control_plant, frame, scenario, limits))
@@ -269,8 +276,12 @@ def build_scenario_diagram(scenario: Scenario, controller: str = "singularity"):
     if scenario.q_noise_rad > 0 or scenario.v_noise_rad_s > 0:
         noise = builder.AddSystem(
             StateNoise(
-                plant.num_positions(), plant.num_velocities(), scenario.q_noise_rad,
-                scenario.v_noise_rad_s, scenario.time_step, scenario.seed,
+                plant.num_positions(),
+                plant.num_velocities(),
+                scenario.q_noise_rad,
+                scenario.v_noise_rad_s,
+                scenario.time_step,
+                scenario.seed,
             )
         )
         noise.set_name("sensor_noise")
@@ -282,17 +293,31 @@ def build_scenario_diagram(scenario: Scenario, controller: str = "singularity"):
     builder.Connect(source.GetOutputPort("V_WE"), ctrl.GetInputPort("V_WE_desired"))
     builder.Connect(source.GetOutputPort("A_WE"), ctrl.GetInputPort("A_WE_desired"))
     loggers = {"state": LogVectorOutput(plant.get_state_output_port(instance), builder, 0.0)}
-    for port in ("actuation", "singularity_measures", "singularity_active",
-                 "singular_directions", "task_error", "actuation_clipped"):
+    for port in (
+        "actuation",
+        "singularity_measures",
+        "singularity_active",
+        "singular_directions",
+        "task_error",
+        "actuation_clipped",
+    ):
         loggers[port] = LogVectorOutput(ctrl.GetOutputPort(port), builder, 0.0)
     for lg_name, lg in loggers.items():
         lg.set_name(f"log_{lg_name}")
     diagram = builder.Build()
     diagram.set_name(f"scenario_{scenario.name}")
     return {
-        "diagram": diagram, "plant": plant, "control_plant": control_plant,
-        "controller": ctrl, "source": source, "trajectory": trajectory, "loggers": loggers,
-        "q0": q0, "instance": instance, "limits": limits, "frame": frame,
+        "diagram": diagram,
+        "plant": plant,
+        "control_plant": control_plant,
+        "controller": ctrl,
+        "source": source,
+        "trajectory": trajectory,
+        "loggers": loggers,
+        "q0": q0,
+        "instance": instance,
+        "limits": limits,
+        "frame": frame,
     }
 
 
@@ -367,7 +392,7 @@ def _replace(scenario, **kw):
 
 
 def _collect_log(scenario, parts, root, controller_name) -> dict:
-    plant, cp = parts["plant"], parts["control_plant"]
+    cp = parts["control_plant"]
     ctrl = parts["controller"]
     logs = {k: lg.FindLog(root) for k, lg in parts["loggers"].items()}
     t = logs["state"].sample_times()
@@ -403,8 +428,14 @@ def _collect_log(scenario, parts, root, controller_name) -> dict:
         R_d[i] = Xd.rotation().matrix()
     k = len(ctrl.singularity_names())
     return {
-        "t": t, "q": q, "v": v, "tau": tau,
-        "p_WE_desired": p_d, "R_WE_desired": R_d, "p_WE": p_WE, "R_WE": R_WE,
+        "t": t,
+        "q": q,
+        "v": v,
+        "tau": tau,
+        "p_WE_desired": p_d,
+        "R_WE_desired": R_d,
+        "p_WE": p_WE,
+        "R_WE": R_WE,
         "measures": aligned("singularity_measures"),
         "active": aligned("singularity_active"),
         "directions": aligned("singular_directions").reshape(N, k, 6),
@@ -431,8 +462,11 @@ def compute_metrics(log: dict, scenario: Scenario | None = None) -> dict:
     # Position error with the components along active translational directions removed.
     orth = np.linalg.norm(e_p, axis=1)
     for i in range(len(e_p)):
-        dirs = [log["directions"][i, j, 3:] for j in range(len(names))
-                if log["active"][i, j] > 0.5 and np.linalg.norm(log["directions"][i, j, 3:]) > 0.5]
+        dirs = [
+            log["directions"][i, j, 3:]
+            for j in range(len(names))
+            if log["active"][i, j] > 0.5 and np.linalg.norm(log["directions"][i, j, 3:]) > 0.5
+        ]
         if dirs:
             Q, _ = np.linalg.qr(np.array(dirs).T)
             r = e_p[i] - Q @ (Q.T @ e_p[i])
@@ -450,7 +484,9 @@ def compute_metrics(log: dict, scenario: Scenario | None = None) -> dict:
         "max_torque_step_ratio": float(np.nanmax(steps)) if steps.size else 0.0,
         "saturated_fraction": float(np.mean(np.any(log["clipped"] > 0.5, axis=1))),
         "nan": not finite,
-        "singularities_entered": [n for j, n in enumerate(names) if np.any(log["active"][:, j] > 0.5)],
+        "singularities_entered": [
+            n for j, n in enumerate(names) if np.any(log["active"][:, j] > 0.5)
+        ],
         "final_measures": {n: float(log["measures"][-1, j]) for j, n in enumerate(names)},
         "final_active": [n for j, n in enumerate(names) if log["active"][-1, j] > 0.5],
     }
@@ -465,9 +501,15 @@ def check_criteria(metrics: dict, scenario: Scenario) -> tuple[bool, list]:
     """(passed, failures): each failure names the metric, its value and the bound."""
     c = scenario.criteria
     failures = []
-    for key in ("max_orthogonal_error_m", "max_orientation_error_rad", "final_position_error_m",
-                "final_orientation_error_rad", "max_joint_speed_rad_s", "max_torque_ratio",
-                "max_torque_step_ratio"):
+    for key in (
+        "max_orthogonal_error_m",
+        "max_orientation_error_rad",
+        "final_position_error_m",
+        "final_orientation_error_rad",
+        "max_joint_speed_rad_s",
+        "max_torque_ratio",
+        "max_torque_step_ratio",
+    ):
         bound = getattr(c, key)
         if bound is not None and not metrics[key] <= bound:
             failures.append(f"{key} = {metrics[key]:.4g} > {bound:.4g}")
@@ -483,7 +525,9 @@ def check_criteria(metrics: dict, scenario: Scenario) -> tuple[bool, list]:
         want = elbow_posture_sign(scenario.posture)
         val = metrics["final_measures"].get(name, 0.0)
         if not np.sign(val) == want:
-            failures.append(f"final s_{name} = {val:.4g} has the wrong sign for posture {scenario.posture!r}")
+            failures.append(
+                f"final s_{name} = {val:.4g} has the wrong sign for posture {scenario.posture!r}"
+            )
     return (not failures), failures
 
 

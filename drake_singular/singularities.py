@@ -99,8 +99,9 @@ class SingularityModel(ABC):
     epsilons: dict  # name -> εᵢ
 
     @abstractmethod
-    def analyze(self, plant: MultibodyPlant, context, v: np.ndarray | None = None
-                ) -> list[Singularity]:
+    def analyze(
+        self, plant: MultibodyPlant, context, v: np.ndarray | None = None
+    ) -> list[Singularity]:
         """All singularities of the model (active or not), in ``names`` order."""
 
     def type1_targets(self, name: str, p_d, v_d, a_d, posture: float):
@@ -183,10 +184,12 @@ class Puma560Singularities(SingularityModel):
             self.epsilons[k] = val
         joints = [plant.GetJointByName(n) for n in PUMA560_JOINT_NAMES]
         self._q_index = [j.position_start() for j in joints]
+
         # DH constants from the joint frames: joint i+1's origin in link i is
         # (a_i, 0, d_i) (see the model file's header).
         def offset(j):
             return joints[j].frame_on_parent().GetFixedPoseInBodyFrame().translation()
+
         self.a2 = float(offset(2)[0])
         a3_d3 = offset(3)
         self.a3, self.d3 = float(a3_d3[0]), float(a3_d3[2])
@@ -329,9 +332,13 @@ class Puma560Singularities(SingularityModel):
         # DH frame 1's origin is fixed in W (it lies on joint 1's axis).
         if not hasattr(self, "_o1_cache"):
             ctx = self._plant.CreateDefaultContext()
-            self._o1_cache = self._plant.CalcRelativeTransform(
-                ctx, self._plant.world_frame(), self._frames["o1"]
-            ).translation().copy()
+            self._o1_cache = (
+                self._plant.CalcRelativeTransform(
+                    ctx, self._plant.world_frame(), self._frames["o1"]
+                )
+                .translation()
+                .copy()
+            )
         return self._o1_cache
 
 
@@ -356,12 +363,12 @@ def singular_frame(directions: list[np.ndarray], kinds: list[str]) -> tuple[np.n
     blocks = {ROTATIONAL: slice(0, 3), TRANSLATIONAL: slice(3, 6)}
     U_cols, E_cols = [], []
     for kind, sl in blocks.items():
-        axes = [d[sl] for d, k in zip(directions, kinds) if k == kind]
+        axes = [d[sl] for d, k in zip(directions, kinds, strict=True) if k == kind]
         basis = np.eye(3)
         if axes:
             M = np.array(axes).T  # 3×k
             Q, _ = np.linalg.qr(np.hstack([M, basis]))
-            U3, E3 = Q[:, : len(axes)], Q[:, len(axes):3]
+            U3, E3 = Q[:, : len(axes)], Q[:, len(axes) : 3]
         else:
             U3, E3 = np.zeros((3, 0)), basis
         for cols, B in ((U_cols, U3), (E_cols, E3)):

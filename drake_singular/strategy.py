@@ -17,7 +17,6 @@ model and the desired motion, :func:`singularity_torques` returns the joint torq
   the rows that S keeps, so the blend does too.
 """
 
-
 import itertools
 import math
 from dataclasses import dataclass, field, fields
@@ -84,7 +83,9 @@ class ControllerGains:
             try:
                 val = float(val)
             except (TypeError, ValueError):
-                raise ValueError(f"ControllerGains.{f.name} must be a number, got {val!r}") from None
+                raise ValueError(
+                    f"ControllerGains.{f.name} must be a number, got {val!r}"
+                ) from None
             if not math.isfinite(val) or val <= 0:
                 raise ValueError(f"ControllerGains.{f.name} must be finite and > 0, got {val!r}")
         if not self.blend < 1.0:
@@ -225,7 +226,10 @@ def desired_task_acceleration(terms: OpSpaceTerms, X_desired, V_desired, A_desir
     Kp = _per_row(gains.kp_orientation, gains.kp_position)
     Kd = _per_row(gains.kd_orientation, gains.kd_position)
     catchup = (Kp / Kd) * e
-    for blk, vmax in ((slice(0, 3), gains.max_catchup_angular), (slice(3, 6), gains.max_catchup_linear)):
+    for blk, vmax in (
+        (slice(0, 3), gains.max_catchup_angular),
+        (slice(3, 6), gains.max_catchup_linear),
+    ):
         c = catchup[blk]
         nrm = math.sqrt(float(c @ c))  # = np.linalg.norm, without its overhead
         if nrm > vmax:
@@ -302,9 +306,7 @@ def singularity_torques(
             new_held[i] = s.axis if s.type == 2 else 0.0
             continue
         if s.type == 1:
-            tgt = type1_targets(
-                s.name, X_desired.translation(), V_desired[3:], A_desired[3:], 1.0
-            )
+            tgt = type1_targets(s.name, X_desired.translation(), V_desired[3:], A_desired[3:], 1.0)
             if tgt is None:
                 catchup = (Fstar - A_desired) / Kd + terms.V_WE - V_desired
                 tgt = _type1_rate_targets(s, V_desired, catchup, gains, config.dt)
@@ -399,8 +401,7 @@ def singularity_torques(
     )
 
 
-def _blended_torques(A, b, J, Jdotv, Fstar, v, sings, weights, candidates, strategy_tasks,
-                     config):
+def _blended_torques(A, b, J, Jdotv, Fstar, v, sings, weights, candidates, strategy_tasks, config):
     """Σ_S w_S Γ(S) over the subsets S of the candidate singularities (gravity excluded)."""
     n = v.shape[0]
     damping = Task(np.eye(n), -config.gains.kd_null * v, np.zeros(n), rcond=1e-9)

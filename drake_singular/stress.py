@@ -138,8 +138,14 @@ class InputFaultInjector(LeafSystem):
         value: the bad value (NaN or ±inf).
     """
 
-    def __init__(self, *, start: float, duration: float, corrupt=("X_WE", "V_WE"),
-                 value: float = float("nan")):
+    def __init__(
+        self,
+        *,
+        start: float,
+        duration: float,
+        corrupt=("X_WE", "V_WE"),
+        value: float = float("nan"),
+    ):
         super().__init__()
         corrupt = tuple(corrupt)
         for name in corrupt:
@@ -155,15 +161,21 @@ class InputFaultInjector(LeafSystem):
         self._A_in = self.DeclareVectorInputPort("A_WE_in", 6)
         time_ = self.time_ticket()
         self.DeclareAbstractOutputPort(
-            "X_WE", lambda: AbstractValue.Make(RigidTransform()), self._CalcX,
+            "X_WE",
+            lambda: AbstractValue.Make(RigidTransform()),
+            self._CalcX,
             prerequisites_of_calc={time_, self._X_in.ticket()},
         )
         self.DeclareVectorOutputPort(
-            "V_WE", 6, lambda c, o: self._CalcVector(c, o, self._V_in, "V_WE"),
+            "V_WE",
+            6,
+            lambda c, o: self._CalcVector(c, o, self._V_in, "V_WE"),
             prerequisites_of_calc={time_, self._V_in.ticket()},
         )
         self.DeclareVectorOutputPort(
-            "A_WE", 6, lambda c, o: self._CalcVector(c, o, self._A_in, "A_WE"),
+            "A_WE",
+            6,
+            lambda c, o: self._CalcVector(c, o, self._A_in, "A_WE"),
             prerequisites_of_calc={time_, self._A_in.ticket()},
         )
 
@@ -207,11 +219,23 @@ class RunMonitor(LeafSystem):
         duration: the run's length (s), for the number of windows.
     """
 
-    _SCALARS = ("steps", "nonfinite_steps", "fault_steps", "max_torque_ratio",
-                "max_torque_step_ratio", "max_joint_speed_rad_s", "max_position_error_m",
-                "max_orientation_error_rad")
-    _PER_WINDOW = ("max_position_error_m", "sum_sq_position_error", "max_orientation_error_rad",
-                   "sum_sq_orientation_error", "steps")
+    _SCALARS = (
+        "steps",
+        "nonfinite_steps",
+        "fault_steps",
+        "max_torque_ratio",
+        "max_torque_step_ratio",
+        "max_joint_speed_rad_s",
+        "max_position_error_m",
+        "max_orientation_error_rad",
+    )
+    _PER_WINDOW = (
+        "max_position_error_m",
+        "sum_sq_position_error",
+        "max_orientation_error_rad",
+        "sum_sq_orientation_error",
+        "steps",
+    )
 
     def __init__(self, *, nq, nv, nu, actuator_limits, period, window, duration):
         super().__init__()
@@ -243,10 +267,10 @@ class RunMonitor(LeafSystem):
         d[2] += 1 if fault else 0
         d[3] = max(d[3], float(np.max(np.abs(u) / self._lim)))
         if d[S + nu] > 0:  # a previous τ exists
-            d[4] = max(d[4], float(np.max(np.abs(u - d[S:S + nu]) / self._lim)))
-        d[S:S + nu] = u
+            d[4] = max(d[4], float(np.max(np.abs(u - d[S : S + nu]) / self._lim)))
+        d[S : S + nu] = u
         d[S + nu] = 1.0
-        d[5] = max(d[5], float(np.max(np.abs(x[self._nq:]))))
+        d[5] = max(d[5], float(np.max(np.abs(x[self._nq :]))))
         d[6] = max(d[6], e_p)
         d[7] = max(d[7], e_R)
         if not finite:  # max() ignores NaN; the count above records it
@@ -270,16 +294,18 @@ class RunMonitor(LeafSystem):
         base = self._s + self._nu + 1
         m = len(self._PER_WINDOW)
         for w in range(self._nw):
-            mx_p, ss_p, mx_R, ss_R, n = d[base + w * m: base + (w + 1) * m]
+            mx_p, ss_p, mx_R, ss_R, n = d[base + w * m : base + (w + 1) * m]
             n = max(int(n), 1)
-            windows.append({
-                "start_s": w * self._window,
-                "end_s": (w + 1) * self._window,
-                "max_position_error_m": float(mx_p),
-                "rms_position_error_m": math.sqrt(ss_p / n),
-                "max_orientation_error_rad": float(mx_R),
-                "rms_orientation_error_rad": math.sqrt(ss_R / n),
-            })
+            windows.append(
+                {
+                    "start_s": w * self._window,
+                    "end_s": (w + 1) * self._window,
+                    "max_position_error_m": float(mx_p),
+                    "rms_position_error_m": math.sqrt(ss_p / n),
+                    "max_orientation_error_rad": float(mx_R),
+                    "rms_orientation_error_rad": math.sqrt(ss_R / n),
+                }
+            )
         out["windows"] = windows
         return out
 
@@ -345,8 +371,12 @@ def build_closed_loop(
     lim_u = np.array([lim[int(np.argmax(np.abs(B[:, j])))] for j in range(B.shape[1])])
     monitor = builder.AddSystem(
         RunMonitor(
-            nq=plant.num_positions(), nv=plant.num_velocities(), nu=B.shape[1],
-            actuator_limits=lim_u, period=scenario.time_step, window=window,
+            nq=plant.num_positions(),
+            nv=plant.num_velocities(),
+            nu=B.shape[1],
+            actuator_limits=lim_u,
+            period=scenario.time_step,
+            window=window,
             duration=scenario.duration,
         )
     )
@@ -364,8 +394,14 @@ def build_closed_loop(
     diagram = builder.Build()
     diagram.set_name(f"stress_{scenario.name}")
     return {
-        "diagram": diagram, "plant": plant, "controller": controller, "monitor": monitor,
-        "trajectory": trajectory, "loggers": loggers, "q0": q0, "limits": lim_u,
+        "diagram": diagram,
+        "plant": plant,
+        "controller": controller,
+        "monitor": monitor,
+        "trajectory": trajectory,
+        "loggers": loggers,
+        "q0": q0,
+        "limits": lim_u,
         "scenario": scenario,
     }
 
@@ -435,8 +471,9 @@ def commanded_excursion(trajectory, t_end: float, step: float = 0.01) -> float:
     return max(float(np.linalg.norm(trajectory.GetPose(t).translation() - p0)) for t in ts)
 
 
-def is_unbounded(*, nonfinite: bool, max_joint_speed: float, max_position_error: float,
-                 excursion: float) -> bool:
+def is_unbounded(
+    *, nonfinite: bool, max_joint_speed: float, max_position_error: float, excursion: float
+) -> bool:
     """The definition in the module docstring."""
     return bool(
         nonfinite
@@ -451,16 +488,24 @@ def is_unbounded(*, nonfinite: bool, max_joint_speed: float, max_position_error:
 def fault_scenario(duration: float = 1.2) -> Scenario:
     """A short PUMA move (5 cm back, 5 cm up in 1 s from a regular pose) to inject into."""
     return Scenario(
-        name="input_fault", description="short line; desired inputs NaN for 50 ms",
+        name="input_fault",
+        description="short line; desired inputs NaN for 50 ms",
         q0=list(Q_REGULAR),
         waypoints=[Waypoint(time=min(1.0, duration), offset=[-0.05, 0.0, 0.05])],
-        duration=duration, criteria=NO_CRITERIA,
+        duration=duration,
+        criteria=NO_CRITERIA,
     )
 
 
-def input_fault_run(*, mode: str = "hold", start: float = 0.3, duration: float = 0.05,
-                    corrupt=("X_WE", "V_WE"), value: float = float("nan"),
-                    run_duration: float = 1.2) -> dict:
+def input_fault_run(
+    *,
+    mode: str = "hold",
+    start: float = 0.3,
+    duration: float = 0.05,
+    corrupt=("X_WE", "V_WE"),
+    value: float = float("nan"),
+    run_duration: float = 1.2,
+) -> dict:
     """Injects a fault into the desired inputs of a short run; returns its numbers.
 
     Keys: ``mode``, ``completed``, ``error`` (the exception that stopped the run, if
@@ -472,7 +517,8 @@ def input_fault_run(*, mode: str = "hold", start: float = 0.3, duration: float =
     """
     scenario = fault_scenario(run_duration)
     parts = build_closed_loop(
-        scenario, on_invalid_input=mode,
+        scenario,
+        on_invalid_input=mode,
         fault={"start": start, "duration": duration, "corrupt": corrupt, "value": value},
     )
     res = simulate_closed_loop(parts)
@@ -518,8 +564,10 @@ def input_fault_run(*, mode: str = "hold", start: float = 0.3, duration: float =
         out["tau_finite"] = bool(np.all(np.isfinite(lg["tau"])))
     excursion = commanded_excursion(parts["trajectory"], scenario.duration)
     out["unbounded"] = is_unbounded(
-        nonfinite=st["nonfinite_steps"] > 0, max_joint_speed=st["max_joint_speed_rad_s"],
-        max_position_error=st["max_position_error_m"], excursion=excursion,
+        nonfinite=st["nonfinite_steps"] > 0,
+        max_joint_speed=st["max_joint_speed_rad_s"],
+        max_position_error=st["max_position_error_m"],
+        excursion=excursion,
     )
     return out
 
@@ -555,20 +603,26 @@ def extreme_scenarios(quick: bool = False) -> dict:
         "unreachable_0.5m_beyond_reach": Scenario(
             name="unreachable_beyond_reach",
             description="wrist centre 0.5 m beyond full stretch along the shoulder-wrist line",
-            q0=list(q0), waypoints=[Waypoint(time=2.0, along="elbow", distance=beyond)],
-            duration=d, criteria=NO_CRITERIA,
+            q0=list(q0),
+            waypoints=[Waypoint(time=2.0, along="elbow", distance=beyond)],
+            duration=d,
+            criteria=NO_CRITERIA,
         ),
         "target_inside_base": Scenario(
             name="target_inside_base",
             description="wrist centre to (0, 0, 0.3) m: on joint 1's axis, inside the base",
-            q0=list(q0), waypoints=[Waypoint(time=2.0, position=[0.0, 0.0, 0.3])],
-            duration=d, criteria=NO_CRITERIA,
+            q0=list(q0),
+            waypoints=[Waypoint(time=2.0, position=[0.0, 0.0, 0.3])],
+            duration=d,
+            criteria=NO_CRITERIA,
         ),
         "waypoint_1m_in_0.1s": Scenario(
             name="waypoint_1m_in_0.1s",
             description="wrist centre 1 m (a joint-1 rotation) in 0.1 s, then held",
-            q0=list(q0), waypoints=[Waypoint(time=0.1, position=[float(x) for x in p_fast])],
-            duration=d + 1.0, criteria=NO_CRITERIA,
+            q0=list(q0),
+            waypoints=[Waypoint(time=0.1, position=[float(x) for x in p_fast])],
+            duration=d + 1.0,
+            criteria=NO_CRITERIA,
         ),
     }
 
@@ -578,20 +632,36 @@ def _scenario_case(result, scenario) -> dict:
     m, log = result.metrics, result.log
     p_d = log["p_WE_desired"]
     excursion = float(np.max(np.linalg.norm(p_d - p_d[0], axis=1))) if len(p_d) else 0.0
-    finite = bool(np.all(np.isfinite(log["tau"])) and np.all(np.isfinite(log["q"]))
-                  and np.all(np.isfinite(log["v"])))
+    finite = bool(
+        np.all(np.isfinite(log["tau"]))
+        and np.all(np.isfinite(log["q"]))
+        and np.all(np.isfinite(log["v"]))
+    )
     values = np.c_[log["tau"], log["q"], log["v"]]
     nonfinite_steps = int(np.sum(~np.all(np.isfinite(values), axis=1)))
-    keys = ("max_position_error_m", "max_orthogonal_error_m", "max_orientation_error_rad",
-            "final_position_error_m", "final_orientation_error_rad", "max_joint_speed_rad_s",
-            "max_torque_ratio", "max_torque_step_ratio", "saturated_fraction",
-            "final_measures", "final_active", "sim_time_s", "wall_time_s")
+    keys = (
+        "max_position_error_m",
+        "max_orthogonal_error_m",
+        "max_orientation_error_rad",
+        "final_position_error_m",
+        "final_orientation_error_rad",
+        "max_joint_speed_rad_s",
+        "max_torque_ratio",
+        "max_torque_step_ratio",
+        "saturated_fraction",
+        "final_measures",
+        "final_active",
+        "sim_time_s",
+        "wall_time_s",
+    )
     out = {k: m[k] for k in keys if k in m}
     out["nonfinite_steps"] = nonfinite_steps
     out["commanded_excursion_m"] = excursion
     out["unbounded"] = is_unbounded(
-        nonfinite=not finite or bool(m.get("nan")), max_joint_speed=m["max_joint_speed_rad_s"],
-        max_position_error=m["max_position_error_m"], excursion=excursion,
+        nonfinite=not finite or bool(m.get("nan")),
+        max_joint_speed=m["max_joint_speed_rad_s"],
+        max_position_error=m["max_position_error_m"],
+        excursion=excursion,
     )
     # The elbow measure over the last 0.5 s (the arm at the boundary: ~0).
     t = log["t"]
@@ -616,8 +686,9 @@ def extreme_commands(quick: bool = False) -> dict:
 # -- 4. model error and faults ------------------------------------------------------------
 
 
-def fault_variants(scenarios=("elbow_wrist_exit", "line_through_wrist"),
-                   variants=tuple(FAULT_VARIANTS)) -> dict:
+def fault_variants(
+    scenarios=("elbow_wrist_exit", "line_through_wrist"), variants=tuple(FAULT_VARIANTS)
+) -> dict:
     """scenario → variant → numbers, each variant a Scenario with the fields of
     :data:`FAULT_VARIANTS` changed (the simulated plant only; the controller keeps the
     nominal model)."""
@@ -665,8 +736,12 @@ def long_run_scenario(duration: float = 60.0, leg: float = 2.0, hold: float = 0.
     return Scenario(
         name="long_run_locks",
         description="repeated exits from and entries into the elbow + wrist locks",
-        q0=list(Q_LOCKS), snap_to=["elbow", "wrist"], waypoints=waypoints,
-        duration=duration, posture="up", criteria=NO_CRITERIA,
+        q0=list(Q_LOCKS),
+        snap_to=["elbow", "wrist"],
+        waypoints=waypoints,
+        duration=duration,
+        posture="up",
+        criteria=NO_CRITERIA,
     )
 
 
@@ -694,19 +769,24 @@ def long_run(duration: float = 60.0, window: float = 10.0) -> dict:
         "windows": windows,
         "drift": {
             "rms_position_error_last_over_first": ratio(
-                last["rms_position_error_m"], first["rms_position_error_m"]),
+                last["rms_position_error_m"], first["rms_position_error_m"]
+            ),
             "max_position_error_last_over_first": ratio(
-                last["max_position_error_m"], first["max_position_error_m"]),
+                last["max_position_error_m"], first["max_position_error_m"]
+            ),
             "rms_orientation_error_last_over_first": ratio(
-                last["rms_orientation_error_rad"], first["rms_orientation_error_rad"]),
+                last["rms_orientation_error_rad"], first["rms_orientation_error_rad"]
+            ),
         },
         "rss_mb": res["rss_mb"],
     }
     excursion = commanded_excursion(parts["trajectory"], duration)
     out["commanded_excursion_m"] = excursion
     out["unbounded"] = is_unbounded(
-        nonfinite=st["nonfinite_steps"] > 0, max_joint_speed=st["max_joint_speed_rad_s"],
-        max_position_error=st["max_position_error_m"], excursion=excursion,
+        nonfinite=st["nonfinite_steps"] > 0,
+        max_joint_speed=st["max_joint_speed_rad_s"],
+        max_position_error=st["max_position_error_m"],
+        excursion=excursion,
     )
     return out
 
@@ -733,8 +813,9 @@ class ActuationProbe:
     def pose(self, q) -> RigidTransform:
         """X_WE of the operational frame at q."""
         self.plant.SetPositions(self._plant_context, q)
-        return self.plant.CalcRelativeTransform(self._plant_context, self.plant.world_frame(),
-                                                self.frame)
+        return self.plant.CalcRelativeTransform(
+            self._plant_context, self.plant.world_frame(), self.frame
+        )
 
     def actuation(self, q, v, X_WE_desired, V_WE_desired, A_WE_desired, held=None) -> np.ndarray:
         """``actuation`` (N·m) for the given inputs and held directions (k×3 or None)."""
@@ -776,8 +857,16 @@ def snap_exactly(plant, q, names) -> np.ndarray:
 
 
 #: Subsets of the PUMA's singularities to snap random configurations to.
-SNAP_SETS = ((), ("elbow",), ("overhead",), ("wrist",), ("elbow", "overhead"),
-             ("elbow", "wrist"), ("overhead", "wrist"), ("elbow", "overhead", "wrist"))
+SNAP_SETS = (
+    (),
+    ("elbow",),
+    ("overhead",),
+    ("wrist",),
+    ("elbow", "overhead"),
+    ("elbow", "wrist"),
+    ("overhead", "wrist"),
+    ("elbow", "overhead", "wrist"),
+)
 
 
 def random_inputs(rng: np.random.Generator, probe: ActuationProbe, snap=None) -> dict:
@@ -821,8 +910,12 @@ def random_actuation_checks(n: int = 200, seed: int = 1995) -> dict:
         worst = max(worst, r)
         over += r > 1.0 + 1e-12
     return {
-        "examples": n, "seed": seed, "by_singularity_set": counts,
-        "nonfinite_count": nonfinite, "over_limit_count": over, "max_torque_ratio": worst,
+        "examples": n,
+        "seed": seed,
+        "by_singularity_set": counts,
+        "nonfinite_count": nonfinite,
+        "over_limit_count": over,
+        "max_torque_ratio": worst,
         "nonfinite_fallback_count": fallback,
         "wall_time_s": time.perf_counter() - wall0,
     }
@@ -833,6 +926,7 @@ def random_actuation_checks(n: int = 200, seed: int = 1995) -> dict:
 
 def run_stress(*, quick: bool = False, progress=None) -> dict:
     """Runs everything above; returns the report (see ``drake-singular stress --help``)."""
+
     def say(msg):
         if progress is not None:
             progress(msg)
@@ -848,8 +942,9 @@ def run_stress(*, quick: bool = False, progress=None) -> dict:
     for name, case in extreme_commands(quick).items():
         cases[f"extreme/{name}"] = case
     say("model error and faults")
-    variants = fault_variants(("elbow_wrist_exit",) if quick else
-                              ("elbow_wrist_exit", "line_through_wrist"))
+    variants = fault_variants(
+        ("elbow_wrist_exit",) if quick else ("elbow_wrist_exit", "line_through_wrist")
+    )
     for sname, by_variant in variants.items():
         for vname, case in by_variant.items():
             cases[f"variant/{sname}/{vname}"] = case
@@ -866,8 +961,11 @@ def run_stress(*, quick: bool = False, progress=None) -> dict:
         max_ratio = max(max_ratio, float(case.get("max_torque_ratio", 0.0)))
         unbounded += bool(case.get("unbounded"))
     raise_case = cases["input_fault_raise"]
-    raise_ok = (not raise_case["completed"] and raise_case["error"] is not None
-                and any(f"{p!r}" in raise_case["error"] for p in ("X_WE_desired", "V_WE_desired")))
+    raise_ok = (
+        not raise_case["completed"]
+        and raise_case["error"] is not None
+        and any(f"{p!r}" in raise_case["error"] for p in ("X_WE_desired", "V_WE_desired"))
+    )
     return {
         "quick": quick,
         "cases": len(cases) + 1,
@@ -905,23 +1003,36 @@ def _jsonable(x):
 def stress_add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", metavar="PATH", help="write the report as JSON to PATH")
     parser.add_argument(
-        "--quick", action="store_true",
+        "--quick",
+        action="store_true",
         help="a 6 s long run, one scenario for the fault variants, 50 random inputs",
     )
 
 
 def stress_cli(args: argparse.Namespace) -> int:
     """Prints the summary; exit code 1 if anything was non-finite or unbounded."""
-    report = _jsonable(run_stress(
-        quick=args.quick, progress=lambda m: print(f"stress: {m} ...", file=sys.stderr)
-    ))
+    report = _jsonable(
+        run_stress(quick=args.quick, progress=lambda m: print(f"stress: {m} ...", file=sys.stderr))
+    )
     text = json.dumps(report, indent=2)
     if args.json:
         Path(args.json).write_text(text + "\n")
-    summary = {k: report[k] for k in ("cases", "nan_count", "max_torque_ratio",
-                                      "unbounded_count", "raise_mode_names_port",
-                                      "peak_rss_mb", "wall_time_s")}
+    summary = {
+        k: report[k]
+        for k in (
+            "cases",
+            "nan_count",
+            "max_torque_ratio",
+            "unbounded_count",
+            "raise_mode_names_port",
+            "peak_rss_mb",
+            "wall_time_s",
+        )
+    }
     print(json.dumps(summary, indent=2))
-    ok = report["nan_count"] == 0 and report["unbounded_count"] == 0 and report[
-        "raise_mode_names_port"]
+    ok = (
+        report["nan_count"] == 0
+        and report["unbounded_count"] == 0
+        and report["raise_mode_names_port"]
+    )
     return 0 if ok else 1

@@ -12,6 +12,12 @@ from drake_singular.simulation import run_scenario
 
 scenario = load_scenario_file(Path(__file__).with_name("custom_scenario.yaml"))
 result = run_scenario(scenario)
-keys = ("max_orthogonal_error_m", "max_orientation_error_rad", "max_joint_speed_rad_s",
-        "max_torque_step_ratio", "singularities_entered", "passed")
+keys = (
+    "max_orthogonal_error_m",
+    "max_orientation_error_rad",
+    "max_joint_speed_rad_s",
+    "max_torque_step_ratio",
+    "singularities_entered",
+    "passed",
+)
 print(json.dumps({k: result.metrics[k] for k in keys}, indent=2))

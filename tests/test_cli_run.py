@@ -22,8 +22,12 @@ def main_job(tmp_path_factory):
 def test_main_job_writes_its_folder(main_job, capsys):
     code, out = main_job
     assert code == 0
-    assert {p.name for p in out.iterdir()} == {"replay.html", "figure.png", "metrics.json",
-                                               "log.npz"}
+    assert {p.name for p in out.iterdir()} == {
+        "replay.html",
+        "figure.png",
+        "metrics.json",
+        "log.npz",
+    }
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["passed"] and metrics["scenario"] == "elbow_wrist_exit"
     assert metrics["max_orthogonal_error_m"] < 0.002  # m
@@ -38,8 +42,13 @@ def test_list_has_one_line_per_scenario(capsys):
     assert cli.main(["list"]) == 0
     lines = capsys.readouterr().out.strip().splitlines()
     names = [line.split()[0] for line in lines]
-    assert {"elbow_wrist_exit", "elbow_enter", "wrist_turn", "overhead_cross",
-            "line_through_wrist"} <= set(names)
+    assert {
+        "elbow_wrist_exit",
+        "elbow_enter",
+        "wrist_turn",
+        "overhead_cross",
+        "line_through_wrist",
+    } <= set(names)
 
 
 def test_unknown_scenario_is_a_usage_error(capsys):
@@ -65,6 +74,10 @@ def test_scenario_file_errors_name_the_file_and_key(tmp_path, capsys):
 
 
 def test_console_script_version():
-    proc = subprocess.run([sys.executable, "-m", "drake_singular.cli", "--version"],
-                          capture_output=True, text=True, timeout=120)
+    proc = subprocess.run(
+        [sys.executable, "-m", "drake_singular.cli", "--version"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert proc.returncode == 0 and proc.stdout.strip() == "drake-singular 0.1.0"

@@ -40,7 +40,10 @@ def _controller(plant, **kw):
     return SingularityController(plant, plant.GetFrameByName("link6"), **kw)
 
 
-def _eval(ctrl, plant, q, v, X_d, V_d=np.zeros(6), A_d=np.zeros(6), output="actuation"):
+ZERO6 = np.zeros(6)
+
+
+def _eval(ctrl, plant, q, v, X_d, V_d=ZERO6, A_d=ZERO6, output="actuation"):
     ctx = ctrl.CreateDefaultContext()
     ctrl.GetInputPort("estimated_state").FixValue(ctx, np.r_[q, v])
     ctrl.GetInputPort("X_WE_desired").FixValue(ctx, X_d)
@@ -109,8 +112,15 @@ def test_exact_singularities_give_finite_bounded_torques(plant, q):
     X = _pose(plant, q)
     for _ in range(5):
         X_d = RigidTransform(X.rotation(), X.translation() + rng.normal(scale=0.05, size=3))
-        tau, ctx = _eval(ctrl, plant, np.array(q), rng.normal(scale=0.5, size=6), X_d,
-                         rng.normal(scale=0.5, size=6), rng.normal(scale=2.0, size=6))
+        tau, ctx = _eval(
+            ctrl,
+            plant,
+            np.array(q),
+            rng.normal(scale=0.5, size=6),
+            X_d,
+            rng.normal(scale=0.5, size=6),
+            rng.normal(scale=2.0, size=6),
+        )
         assert np.all(np.isfinite(tau))
         assert np.all(np.abs(tau) <= LIMITS + 1e-12)
     measures = ctrl.GetOutputPort("singularity_measures").Eval(ctx)
@@ -182,8 +192,9 @@ def test_composed_into_a_users_diagram():
     X0 = _pose(control_plant, q0)
     times = np.linspace(0.0, 1.0, 11)
     poses = [
-        RigidTransform(X0.rotation(), X0.translation()
-                       + 0.05 * np.array([math.cos(a) - 1.0, math.sin(a), 0.0]))
+        RigidTransform(
+            X0.rotation(), X0.translation() + 0.05 * np.array([math.cos(a) - 1.0, math.sin(a), 0.0])
+        )
         for a in np.linspace(0.0, math.pi / 2, len(times))
     ]
     traj = PiecewisePose.MakeCubicLinearWithEndLinearVelocity(

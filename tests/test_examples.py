@@ -51,8 +51,17 @@ def test_custom_scenario_from_python_and_from_the_cli(tmp_path):
     metrics = json.loads(out)
     assert metrics["passed"] and metrics["singularities_entered"] == ["wrist"]
     assert metrics["max_orthogonal_error_m"] < 1e-3
-    cli = [sys.executable, "-m", "drake_singular.cli", "run", "--scenario-file",
-           str(EXAMPLES / "custom_scenario.yaml"), "--out", str(tmp_path / "o"), "--no-replay"]
+    cli = [
+        sys.executable,
+        "-m",
+        "drake_singular.cli",
+        "run",
+        "--scenario-file",
+        str(EXAMPLES / "custom_scenario.yaml"),
+        "--out",
+        str(tmp_path / "o"),
+        "--no-replay",
+    ]
     _run(cli, tmp_path)
     written = json.loads((tmp_path / "o" / "metrics.json").read_text())
     assert written["scenario"] == "custom_wrist_line"

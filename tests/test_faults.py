@@ -113,8 +113,9 @@ def test_non_orthonormal_desired_rotation_is_an_input_fault(plant):
         c.GetOutputPort("actuation").Eval(ctx)
 
 
-@pytest.mark.parametrize("port, size", [("estimated_state", 11), ("V_WE_desired", 5),
-                                        ("A_WE_desired", 7)])
+@pytest.mark.parametrize(
+    "port, size", [("estimated_state", 11), ("V_WE_desired", 5), ("A_WE_desired", 7)]
+)
 def test_wrong_size_is_rejected_by_drake_naming_the_port(plant, port, size):
     c, ctx, _ = make(plant)
     with pytest.raises(RuntimeError, match=f"size=\\d+ for input port '{port}'.*size={size}\\."):
@@ -184,8 +185,9 @@ def test_raise_stops_the_run_at_the_fault_naming_the_port():
     assert not r["completed"]
     assert r["error"].startswith("ValueError: input port 'V_WE_desired' has non-finite")
     assert r["sim_time_s"] == pytest.approx(0.1, abs=2e-3)
-    r = stress.input_fault_run(mode="raise", start=0.1, duration=0.05, run_duration=0.3,
-                               corrupt=("X_WE",), value=math.inf)
+    r = stress.input_fault_run(
+        mode="raise", start=0.1, duration=0.05, run_duration=0.3, corrupt=("X_WE",), value=math.inf
+    )
     assert r["error"].startswith("ValueError: input port 'X_WE_desired' has non-finite")
 
 
@@ -203,8 +205,9 @@ def _run(scenario):
 @pytest.mark.slow
 def test_target_beyond_reach_stretches_the_arm_into_the_elbow_lock():
     sc = stress.extreme_scenarios()["unreachable_0.5m_beyond_reach"]
-    sc = dataclasses.replace(sc, waypoints=[dataclasses.replace(sc.waypoints[0], time=1.0)],
-                             duration=1.6)
+    sc = dataclasses.replace(
+        sc, waypoints=[dataclasses.replace(sc.waypoints[0], time=1.0)], duration=1.6
+    )
     case = _run(sc)
     _bounded(case)
     # At the boundary: s_e → 0 and the error is the 0.5 m the target lies beyond it.
@@ -239,7 +242,9 @@ def test_model_error_and_faults_change_the_plant_and_stay_stable():
     base = load_scenario("elbow_wrist_exit")
     # Shortened (exit in 1 s, 0.4 s hold) to keep the suite fast.
     base = dataclasses.replace(
-        base, waypoints=[Waypoint(time=1.0, along="elbow", distance=-0.15)], duration=1.4,
+        base,
+        waypoints=[Waypoint(time=1.0, along="elbow", distance=-0.15)],
+        duration=1.4,
         criteria=stress.NO_CRITERIA,
     )
     cases = {}

@@ -27,8 +27,9 @@ from pydrake.math import RigidTransform, RotationMatrix
 
 from drake_singular.stress import SNAP_SETS, ActuationProbe, snap_exactly
 
-SETTINGS = dict(derandomize=True, deadline=None, database=None,
-                suppress_health_check=[HealthCheck.too_slow])
+SETTINGS = dict(
+    derandomize=True, deadline=None, database=None, suppress_health_check=[HealthCheck.too_slow]
+)
 
 
 @pytest.fixture(scope="module")
@@ -46,8 +47,11 @@ def vectors(n, lo, hi):
 
 def held_direction():
     """A unit 3-vector, or None (the singularity holds nothing yet)."""
-    unit = vectors(3, -1.0, 1.0).filter(lambda x: np.linalg.norm(x) > 1e-3).map(
-        lambda x: x / np.linalg.norm(x))
+    unit = (
+        vectors(3, -1.0, 1.0)
+        .filter(lambda x: np.linalg.norm(x) > 1e-3)
+        .map(lambda x: x / np.linalg.norm(x))
+    )
     return st.one_of(st.none(), unit)
 
 
@@ -75,13 +79,17 @@ def label(names):
     scale=st.sampled_from([0.0, 1e-3, 0.1, 1.0]),
     held=st.lists(held_direction(), min_size=3, max_size=3),
 )
-def test_actuation_is_finite_and_within_limits(probe, names, q_raw, v, offset, rotation,
-                                               V, A, scale, held):
+def test_actuation_is_finite_and_within_limits(
+    probe, names, q_raw, v, offset, rotation, V, A, scale, held
+):
     q = snapped(probe, q_raw, names)
     X = probe.pose(q)
     angle = float(np.linalg.norm(rotation)) * scale
-    R = RotationMatrix(AngleAxis(angle, rotation / np.linalg.norm(rotation))) if angle > 0 \
+    R = (
+        RotationMatrix(AngleAxis(angle, rotation / np.linalg.norm(rotation)))
+        if angle > 0
         else RotationMatrix()
+    )
     X_d = RigidTransform(R @ X.rotation(), X.translation() + scale * offset)
     H = np.array([np.zeros(3) if h is None else h for h in held])
     tau = probe.actuation(q, scale * v, X_d, scale * V, scale * A, H)
@@ -100,8 +108,9 @@ def test_at_rest_on_target_the_torque_is_gravity_compensation(probe, names, q_ra
     tau = probe.actuation(q, np.zeros(6), probe.pose(q), np.zeros(6), np.zeros(6), None)
     pc = probe.plant.CreateDefaultContext()
     probe.plant.SetPositions(pc, q)
-    g = np.clip(-probe.plant.CalcGravityGeneralizedForces(pc),
-                -probe.actuator_limits, probe.actuator_limits)
+    g = np.clip(
+        -probe.plant.CalcGravityGeneralizedForces(pc), -probe.actuator_limits, probe.actuator_limits
+    )
     # Exactly at the elbow lock the desired measure is √(l3² − g²) of a point at full
     # reach, i.e. the square root of a rounding error: up to ~2e-4 of a limit (measured).
     err = np.abs(tau - g) / probe.actuator_limits

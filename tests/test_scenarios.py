@@ -18,10 +18,20 @@ SCENARIOS = [
     ("line_through_wrist", None),
 ]
 METRIC_KEYS = {
-    "max_position_error_m", "max_orthogonal_error_m", "max_orientation_error_rad",
-    "final_position_error_m", "final_orientation_error_rad", "max_joint_speed_rad_s",
-    "max_torque_ratio", "max_torque_step_ratio", "saturated_fraction", "nan",
-    "singularities_entered", "final_measures", "sim_time_s", "wall_time_s",
+    "max_position_error_m",
+    "max_orthogonal_error_m",
+    "max_orientation_error_rad",
+    "final_position_error_m",
+    "final_orientation_error_rad",
+    "max_joint_speed_rad_s",
+    "max_torque_ratio",
+    "max_torque_step_ratio",
+    "saturated_fraction",
+    "nan",
+    "singularities_entered",
+    "final_measures",
+    "sim_time_s",
+    "wall_time_s",
 }
 LOG_KEYS = {"t", "q", "v", "tau", "p_WE_desired", "R_WE_desired", "measures"}
 
@@ -93,5 +103,7 @@ def test_log_has_the_documented_arrays(results):
     np.testing.assert_allclose(np.diff(log["t"]), 1e-3, atol=1e-9)  # 1 kHz, no duplicates
     # The metrics are a function of the log.
     again = compute_metrics(log, load_scenario("elbow_wrist_exit"))
-    assert again["max_orthogonal_error_m"] == results[("elbow_wrist_exit", "up")].metrics[
-        "max_orthogonal_error_m"]
+    assert (
+        again["max_orthogonal_error_m"]
+        == results[("elbow_wrist_exit", "up")].metrics["max_orthogonal_error_m"]
+    )

@@ -12,9 +12,16 @@ import sys
 from pathlib import Path
 
 CHROMIUM = "/usr/bin/chromium"
-ARGS = ["--no-sandbox", "--disable-gpu", "--enable-unsafe-swiftshader", "--use-angle=swiftshader",
-        "--disable-background-networking", "--disable-component-update", "--disable-sync",
-        "--no-first-run"]
+ARGS = [
+    "--no-sandbox",
+    "--disable-gpu",
+    "--enable-unsafe-swiftshader",
+    "--use-angle=swiftshader",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--no-first-run",
+]
 
 
 def main(out_dir: str, docs_dir: str) -> None:
@@ -27,11 +34,14 @@ def main(out_dir: str, docs_dir: str) -> None:
         browser = p.chromium.launch(executable_path=CHROMIUM, headless=True, args=ARGS)
         page = browser.new_page(viewport={"width": 1000, "height": 700})
         page.goto((out / "replay.html").resolve().as_uri())
-        page.wait_for_function("() => typeof viewer !== 'undefined' && "
-                               "viewer.animator && viewer.animator.actions.length > 0",
-                               timeout=60_000)
-        page.evaluate("() => { viewer.animator.pause(); viewer.animator.seek(0.15);"
-                      " viewer.render(); }")
+        page.wait_for_function(
+            "() => typeof viewer !== 'undefined' && "
+            "viewer.animator && viewer.animator.actions.length > 0",
+            timeout=60_000,
+        )
+        page.evaluate(
+            "() => { viewer.animator.pause(); viewer.animator.seek(0.15); viewer.render(); }"
+        )
         page.screenshot(path=str(docs / "replay.png"))
         browser.close()
     print(f"wrote {docs / 'figure.png'} and {docs / 'replay.png'}")

@@ -159,8 +159,10 @@ class Scenario:
         rotational = [k for k, kind in named.items() if kind == "rotational"]
         for i, name in enumerate(self.snap_to):
             if name not in named:
-                bad(f"snap_to[{i}]", f"{self.robot} has no singularity {name!r} to snap to; "
-                    f"known: {list(named)}")
+                bad(
+                    f"snap_to[{i}]",
+                    f"{self.robot} has no singularity {name!r} to snap to; known: {list(named)}",
+                )
         last = 0.0
         for i, w in enumerate(self.waypoints):
             key = f"waypoints[{i}]"
@@ -176,13 +178,19 @@ class Scenario:
             if w.until_singular and w.along is None:
                 bad(f"{key}.until_singular", "needs 'along' (the singularity to move to)")
             if w.along is not None and w.along not in translational:
-                bad(f"{key}.along", f"{w.along!r} is not a translational singularity of "
-                    f"{self.robot}; known: {translational}")
+                bad(
+                    f"{key}.along",
+                    f"{w.along!r} is not a translational singularity of "
+                    f"{self.robot}; known: {translational}",
+                )
             if w.until_singular and w.along != "elbow":
                 bad(f"{key}.until_singular", f"supported for along: elbow only, got {w.along!r}")
             if w.rotate_about is not None and w.axis is None and w.rotate_about not in rotational:
-                bad(f"{key}.rotate_about", f"{w.rotate_about!r} is not a rotational singularity "
-                    f"of {self.robot}; known: {rotational}")
+                bad(
+                    f"{key}.rotate_about",
+                    f"{w.rotate_about!r} is not a rotational singularity "
+                    f"of {self.robot}; known: {rotational}",
+                )
             if w.axis is not None and not math.hypot(*w.axis) > 1e-9:
                 bad(f"{key}.axis", f"must be a non-zero vector, got {w.axis}")
             for k1 in ("distance", "angle"):
@@ -198,8 +206,11 @@ class Scenario:
             bad("torque_limit_scale", f"must be > 0, got {self.torque_limit_scale}")
         for key, val in self.epsilons.items():
             if key not in named:
-                bad(f"epsilons.{key}", f"{self.robot} has no singularity {key!r} with an "
-                    f"epsilon to set; known: {list(named)}")
+                bad(
+                    f"epsilons.{key}",
+                    f"{self.robot} has no singularity {key!r} with an "
+                    f"epsilon to set; known: {list(named)}",
+                )
             if not (math.isfinite(val) and val > 0):
                 bad(f"epsilons.{key}", f"must be > 0, got {val}")
         c = self.criteria
@@ -209,12 +220,16 @@ class Scenario:
                 bad(f"criteria.{f.name}", f"must be >= 0 or null, got {val}")
         for key, val in c.final_abs_measure.items():
             if key not in named or not val >= 0:
-                bad(f"criteria.final_abs_measure.{key}",
-                    f"needs a singularity of {self.robot} ({list(named)}) and a bound >= 0")
+                bad(
+                    f"criteria.final_abs_measure.{key}",
+                    f"needs a singularity of {self.robot} ({list(named)}) and a bound >= 0",
+                )
         for i, key in enumerate(c.final_sign_matches_posture):
             if key not in named:
-                bad(f"criteria.final_sign_matches_posture[{i}]",
-                    f"{self.robot} has no singularity {key!r}; known: {list(named)}")
+                bad(
+                    f"criteria.final_sign_matches_posture[{i}]",
+                    f"{self.robot} has no singularity {key!r}; known: {list(named)}",
+                )
         try:
             self.gains.validate()
         except ValueError as e:
