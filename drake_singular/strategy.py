@@ -352,15 +352,19 @@ def singularity_torques(
             err = target - (c @ target) * c  # ⟂ c, magnitude sin(angle to target)
             cdd = gains.kp_direction * err - gains.kd_direction * (Jc @ v)
             strategy_tasks[i] = [Task(Jc, cdd, np.zeros(3), rcond=1e-6)]
-            # Turn first, then move (§4.1). While turning, the demanded motion along
-            # d⊥ (its part orthogonal to c) is withheld from F* (only damping stays),
-            # so the arm stays at the singularity until c is orthogonal to the
-            # motion; and inside the neighbourhood the along-c part of F* is faded,
-            # so no subset that still controls c is asked to move along it.
+            # Turn first, then move (§4.1). Inside the neighbourhood the along-c part
+            # of F* is faded, so no subset that still controls c is asked to move
+            # along it. For a rotational c (the wrist), while turning, the demanded
+            # motion along d⊥ (its part orthogonal to c) is withheld too (only
+            # damping stays): executing it rotates q5 and leaves the lock before c
+            # is orthogonal, with an error only the lost direction can correct. A
+            # translational c (overhead) leaves its lock by the in-plane motion
+            # itself, and withholding it only adds lag (sweep: 3.5-11 → 2.2-9 mm).
             blk = slice(0, 3) if s.kind == ROTATIONAL else slice(3, 6)
             kd = Kd[blk][0]
             damp = -kd * V[blk]
-            for axis_, amount in ((s.axis, weights[i]), (d_perp, weights[i] * alpha)):
+            withhold = weights[i] * alpha if s.kind == ROTATIONAL else 0.0
+            for axis_, amount in ((s.axis, weights[i]), (d_perp, withhold)):
                 if axis_ is None or amount == 0.0:
                     continue
                 along = (Fstar[blk] - damp) @ axis_
