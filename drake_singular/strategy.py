@@ -328,6 +328,10 @@ def singularity_torques(
             acc_max = gains.max_measure_accel * float(np.linalg.norm(s.gradient))
             acc_max *= min(1.0, abs(s_d) / (0.1 * s.epsilon))
             sdd_d = float(np.clip(sdd_d, -acc_max, acc_max))
+            if sd_d * s_d < 0.0:
+                # Approaching the lock: fade the rate too, so a target that reaches or
+                # crosses full reach mid-motion (s_d clamped at 0) does not step it.
+                sd_d *= min(1.0, abs(s_d) / (0.1 * s.epsilon))
             s_dot = float(s.gradient @ v)
             xdd = sdd_d + gains.kd_measure * (sd_d - s_dot) + gains.kp_measure * (s_d - s.measure)
             strategy_tasks[i] = [
