@@ -38,6 +38,7 @@ test: venv browser
 
 # Regenerates the README's pictures (docs/*.png) from a fresh run of the main job.
 readme-images: demo browser
+	$(BIN)/python -m pip install --quiet playwright
 	$(BIN)/python tools/readme_images.py $(OUT) docs
 
 bench: venv
