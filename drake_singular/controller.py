@@ -257,48 +257,23 @@ class SingularityController(LeafSystem):
             },
         )
         deps = {self._tick.ticket()}
-        self.DeclareVectorOutputPort(
-            "actuation",
-            nu,
-            lambda c, o: o.SetFromVector(self._B.T @ self._result(c).tau),
-            prerequisites_of_calc=deps,
+        B = self._B
+        outputs = (
+            ("actuation", nu, lambda r: B.T @ r.tau),
+            ("singularity_measures", k, lambda r: r.measures),
+            ("singularity_active", k, lambda r: r.active),
+            ("singular_directions", 6 * k, lambda r: r.directions.reshape(-1)),
+            ("task_error", 6, lambda r: r.task_error),
+            ("actuation_clipped", nu, lambda r: B.T @ r.clipped),
+            ("input_fault", 1, lambda r: [1.0 if r.fault else 0.0]),
         )
-        self.DeclareVectorOutputPort(
-            "singularity_measures",
-            k,
-            lambda c, o: o.SetFromVector(self._result(c).measures),
-            prerequisites_of_calc=deps,
-        )
-        self.DeclareVectorOutputPort(
-            "singularity_active",
-            k,
-            lambda c, o: o.SetFromVector(self._result(c).active),
-            prerequisites_of_calc=deps,
-        )
-        self.DeclareVectorOutputPort(
-            "singular_directions",
-            6 * k,
-            lambda c, o: o.SetFromVector(self._result(c).directions.reshape(-1)),
-            prerequisites_of_calc=deps,
-        )
-        self.DeclareVectorOutputPort(
-            "task_error",
-            6,
-            lambda c, o: o.SetFromVector(self._result(c).task_error),
-            prerequisites_of_calc=deps,
-        )
-        self.DeclareVectorOutputPort(
-            "actuation_clipped",
-            nu,
-            lambda c, o: o.SetFromVector(self._B.T @ self._result(c).clipped),
-            prerequisites_of_calc=deps,
-        )
-        self.DeclareVectorOutputPort(
-            "input_fault",
-            1,
-            lambda c, o: o.SetFromVector([1.0 if self._result(c).fault else 0.0]),
-            prerequisites_of_calc=deps,
-        )
+        for name, size, value in outputs:
+            self.DeclareVectorOutputPort(
+                name,
+                size,
+                lambda c, o, value=value: o.SetFromVector(value(self._result(c))),
+                prerequisites_of_calc=deps,
+            )
 
     # -- public helpers -------------------------------------------------------------
     def singularity_names(self) -> tuple:
@@ -349,15 +324,17 @@ class SingularityController(LeafSystem):
             fault = True
             x = self._state_port.Eval(context)
             x = np.where(np.isfinite(x), x, 0.0)
-        pc = holder.plant_context
-        plant.SetPositionsAndVelocities(pc, x)
         v = x[self._nq :]
         if fault:
+            pc = holder.plant_context
+            plant.SetPositionsAndVelocities(pc, x)
             holder.result = self._hold_result(pc, v, held)
             return
-        terms = eval_opspace_terms(plant, pc, self._frame_E, self._p)
-        sings = self._analysis.Eval(context).result
-        holder.result = self._torque_law(terms, v, sings, X_d, V_d, A_d, held)
+        # The analysis entry's plant Context already holds this state (and its
+        # kinematics): evaluate the plant terms there rather than in a second Context.
+        analysis = self._analysis.Eval(context)
+        terms = eval_opspace_terms(plant, analysis.plant_context, self._frame_E, self._p)
+        holder.result = self._torque_law(terms, v, analysis.result, X_d, V_d, A_d, held)
 
     def _calc_analysis(self, context, abstract_value):
         holder = abstract_value.get_mutable_value()

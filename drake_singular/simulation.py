@@ -29,6 +29,10 @@ from drake_singular.singularities import ROTATIONAL, Puma560Singularities
 ELBOW_POSTURE_SIGNS = {"up": -1.0, "down": 1.0, "+": 1.0, "-": -1.0}
 
 
+#: The rows of [ω; v] an arm moving in the horizontal plane controls: ωz, vx, vy.
+PLANAR_TASK_ROWS = (2, 3, 4)
+
+
 def elbow_posture_sign(posture: str) -> float:
     if posture not in ELBOW_POSTURE_SIGNS:
         raise ValueError(f"posture must be one of {list(ELBOW_POSTURE_SIGNS)}, got {posture!r}")
@@ -203,12 +207,23 @@ class StateNoise(LeafSystem):
 # -- controllers -----------------------------------------------------------------------
 
 
-def make_singularity_controller(control_plant, frame, scenario: Scenario, effort_limits):
+def make_singularity_controller(
+    control_plant, frame, scenario: Scenario, effort_limits, **controller_kwargs
+):
+    """The SingularityController a scenario asks for (the ``singularity`` kind).
+
+    The PUMA uses its analytic model with the scenario's ε and elbow posture; the
+    planar 3R arm the generic model on its planar task rows (ωz, vx, vy).
+    ``controller_kwargs`` go to SingularityController (e.g. ``on_invalid_input``).
+    """
     model = None
     postures = {}
+    task_rows = None
     if scenario.robot == "puma560":
         model = Puma560Singularities(control_plant, epsilons=scenario.epsilons or None)
         postures = {"elbow": elbow_posture_sign(scenario.posture)}
+    else:
+        task_rows = PLANAR_TASK_ROWS
     return SingularityController(
         control_plant,
         frame,
@@ -217,6 +232,8 @@ def make_singularity_controller(control_plant, frame, scenario: Scenario, effort
         postures=postures,
         control_period=scenario.time_step,
         effort_limits=effort_limits,
+        task_rows=task_rows,
+        **controller_kwargs,
     )
 
 

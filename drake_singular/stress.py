@@ -45,14 +45,14 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import LogVectorOutput
 
-from drake_singular.controller import PoseTrajectorySource, SingularityController
+from drake_singular.controller import PoseTrajectorySource, SingularityController, effort_limits_of
 from drake_singular.robots import add_puma560
 from drake_singular.scenarios import Criteria, Scenario, Waypoint, load_scenario
 from drake_singular.simulation import (
     build_trajectory,
     check_criteria,
-    elbow_posture_sign,
     make_control_plant,
+    make_singularity_controller,
     operational_frame,
     run_scenario,
     snap_to_singularities,
@@ -342,13 +342,11 @@ def build_closed_loop(
     q0 = snap_to_singularities(control_plant, scenario.q0, scenario.snap_to)
     trajectory = build_trajectory(scenario, control_plant, q0)
     controller = builder.AddSystem(
-        SingularityController(
+        make_singularity_controller(
             control_plant,
             frame,
-            singularities=Puma560Singularities(control_plant, epsilons=scenario.epsilons or None),
-            gains=scenario.gains,
-            postures={"elbow": elbow_posture_sign(scenario.posture)},
-            control_period=scenario.time_step,
+            scenario,
+            effort_limits_of(control_plant) * scenario.torque_limit_scale,
             on_invalid_input=on_invalid_input,
         )
     )

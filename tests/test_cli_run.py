@@ -81,3 +81,21 @@ def test_console_script_version():
         timeout=120,
     )
     assert proc.returncode == 0 and proc.stdout.strip() == "drake-singular 0.1.0"
+
+
+def test_a_planar_3r_scenario_file_runs(tmp_path):
+    """The 3R arm's scenarios use the generic model on its planar task rows."""
+    spec = tmp_path / "planar.yaml"
+    spec.write_text(
+        "name: planar_line\nrobot: planar_3r\nq0: [0.2, 0.9, 0.7]\n"
+        "waypoints:\n  - {time: 1.0, offset: [0.1, 0.0, 0.0]}\nduration: 1.5\n"
+    )
+    out = tmp_path / "o"
+    assert (
+        cli.main(["run", "--scenario-file", str(spec), "--out", str(out), "--no-replay", "--quiet"])
+        == 0
+    )
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["max_position_error_m"] < 1e-3  # m, tip tracking in the plane
+    assert metrics["final_position_error_m"] < 1e-4
+    assert metrics["max_torque_ratio"] < 1.0
