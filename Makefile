@@ -17,9 +17,11 @@ $(BIN)/python:
 	$(BIN)/python -m pip install --quiet --upgrade pip
 
 venv: $(BIN)/python
+	rm -rf build  # setuptools reuses build/lib: stale modules would be installed
 	$(BIN)/python -m pip install --quiet ".[test]"
 
 demo: $(BIN)/python
+	rm -rf build
 	$(BIN)/python -m pip install --quiet .
 	$(BIN)/drake-singular run elbow_wrist_exit --out $(OUT)
 

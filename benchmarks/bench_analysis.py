@@ -2,7 +2,7 @@
 
 Times ``SingularityModel.analyze(plant, context, v)`` for the analytic
 :class:`~drake_singular.singularities.Puma560Singularities` and the numeric
-:class:`~drake_singular.generic.GenericSingularities`, at the toolbox pose ``qn``
+:class:`~drake_singular.singularities.numeric.GenericSingularities`, at the toolbox pose ``qn``
 (regular) with v ≠ 0 (so the measure bias is computed), after a warm-up. Reports the
 median, 10th and 90th percentile in µs per call.
 
@@ -22,9 +22,9 @@ from pathlib import Path
 import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 
-from drake_singular.generic import GenericSingularities
 from drake_singular.robots import PUMA560_POSES, add_puma560
 from drake_singular.singularities import Puma560Singularities
+from drake_singular.singularities.numeric import GenericSingularities
 
 
 def time_calls(fn, calls: int, warmup: int) -> dict:

@@ -58,7 +58,7 @@ families:
 
 
 def make_cases(n, duration, tmp):
-    from drake_singular.sweep import expand_cases, load_sweep_spec
+    from drake_singular.experiments.sweep import expand_cases, load_sweep_spec
 
     path = Path(tmp) / f"bench_{n}_{duration}.yaml"
     path.write_text(SPEC.format(n_elbow=(n + 1) // 2, n_wrist=n // 2, duration=duration))
@@ -66,7 +66,7 @@ def make_cases(n, duration, tmp):
 
 
 def timed_sweep(cases, tmp, label, **kw):
-    from drake_singular.sweep import read_rows, run_sweep
+    from drake_singular.experiments.sweep import read_rows, run_sweep
 
     out = Path(tmp) / f"{label}_{time.monotonic_ns()}.jsonl"
     t0 = time.perf_counter()
@@ -121,7 +121,7 @@ def main(argv=None):
     import distributed
     from dask.distributed import Client, LocalCluster
 
-    import drake_singular.sweep as sweep
+    import drake_singular.experiments.sweep as sweep
 
     result = {
         "machine": {
@@ -156,7 +156,7 @@ def main(argv=None):
             dashboard_address=None,
         )
         client = Client(cluster)
-        client.run(importlib.import_module, "drake_singular.simulation")
+        client.run(importlib.import_module, "drake_singular.scenarios.run")
         result["startup_dask_cluster_s"] = time.perf_counter() - t0
         try:
             paths = {

@@ -8,11 +8,7 @@ singular directions.
 
 __version__ = "0.1.0"
 
-from drake_singular.controller import (  # noqa: E402
-    PoseTrajectorySource,
-    SingularityController,
-    add_singularity_controller,
-)
+from drake_singular.laws.chang_khatib import ControllerGains  # noqa: E402
 from drake_singular.opspace import (  # noqa: E402
     OpSpaceTerms,
     dynamically_consistent_inverse,
@@ -30,9 +26,13 @@ from drake_singular.robots import (  # noqa: E402
     model_path,
     package_map_with_models,
 )
-from drake_singular.simulation import run_scenario  # noqa: E402
+from drake_singular.scenarios.run import run_scenario  # noqa: E402
 from drake_singular.singularities import Puma560Singularities, Singularity  # noqa: E402
-from drake_singular.strategy import ControllerGains  # noqa: E402
+from drake_singular.systems.controller import (  # noqa: E402
+    PoseTrajectorySource,
+    SingularityController,
+    add_singularity_controller,
+)
 
 __all__ = [
     "ControllerGains",

@@ -15,7 +15,7 @@ from pydrake.systems.primitives import LogVectorOutput
 from pydrake.trajectories import PiecewisePose
 
 import drake_singular as ds
-from drake_singular.controller import add_singularity_controller
+from drake_singular.systems.controller import add_singularity_controller
 
 builder = DiagramBuilder()
 plant = builder.AddSystem(MultibodyPlant(time_step=1e-3))  # 1 kHz, as the controller

@@ -8,7 +8,7 @@ import json
 from pathlib import Path
 
 from drake_singular.scenarios import load_scenario_file
-from drake_singular.simulation import run_scenario
+from drake_singular.scenarios.run import run_scenario
 
 scenario = load_scenario_file(Path(__file__).with_name("custom_scenario.yaml"))
 result = run_scenario(scenario)

@@ -5,8 +5,8 @@ its posture; the null-space torque is projected once with the pseudo-inverse and
 once with the dynamically consistent inverse J̄. Run:  python examples/nullspace_3r.py
 """
 
-from drake_singular.nullspace_3r import run_nullspace_3r
-from drake_singular.plots import plot_nullspace_3r
+from drake_singular.experiments.nullspace_3r import run_nullspace_3r
+from drake_singular.viz.plots import plot_nullspace_3r
 
 results = run_nullspace_3r(duration=5.0)
 for projector, run in results.items():

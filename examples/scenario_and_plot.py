@@ -9,7 +9,7 @@ matplotlib.use("Agg")  # no display needed
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from drake_singular.simulation import run_scenario  # noqa: E402
+from drake_singular.scenarios.run import run_scenario  # noqa: E402
 
 result = run_scenario("elbow_wrist_exit", posture="down")
 log = result.log

@@ -17,7 +17,10 @@ from pydrake.common.eigen_geometry import AngleAxis
 from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform, RotationMatrix
 
-from drake_singular.baselines import (
+from drake_singular.opspace import eval_opspace_terms
+from drake_singular.scenarios import load_scenario
+from drake_singular.scenarios.run import CONTROLLERS, make_control_plant, run_scenario
+from drake_singular.systems.baselines import (
     BASELINES,
     AdaptiveDampedOsc,
     DampedOsc,
@@ -29,10 +32,7 @@ from drake_singular.baselines import (
     pinv_lambda,
     truncated_lambda,
 )
-from drake_singular.controller import effort_limits_of
-from drake_singular.opspace import eval_opspace_terms
-from drake_singular.scenarios import load_scenario
-from drake_singular.simulation import CONTROLLERS, make_control_plant, run_scenario
+from drake_singular.systems.controller import effort_limits_of
 
 KINDS = tuple(BASELINES)
 OSC_EXACT_WHEN_REGULAR = ("osc_pinv", "osc_adaptive_dls", "osc_truncated")

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from drake_singular import cli
-from drake_singular.replay import check_self_contained
+from drake_singular.viz.replay import check_self_contained
 
 
 @pytest.fixture(scope="module")

@@ -15,14 +15,14 @@ from pydrake.systems.primitives import LogVectorOutput
 from pydrake.trajectories import PiecewisePose
 
 import drake_singular as ds
-from drake_singular.controller import (
+from drake_singular.laws.chang_khatib import ControllerGains, pose_error
+from drake_singular.opspace import dynamically_consistent_inverse, eval_opspace_terms, lambda_
+from drake_singular.singularities import Puma560Singularities, reduced_jacobian
+from drake_singular.systems.controller import (
     PoseTrajectorySource,
     SingularityController,
     add_singularity_controller,
 )
-from drake_singular.opspace import dynamically_consistent_inverse, eval_opspace_terms, lambda_
-from drake_singular.singularities import Puma560Singularities, reduced_jacobian
-from drake_singular.strategy import ControllerGains, pose_error
 
 Q3_STAR = math.atan2(-0.4318, 0.0203)
 LIMITS = np.array([97.6, 186.4, 89.4, 24.2, 20.1, 21.3])

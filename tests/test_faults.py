@@ -24,11 +24,11 @@ from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import ConstantVectorSource
 
-from drake_singular import stress
-from drake_singular.controller import SingularityController
+from drake_singular.experiments import stress
+from drake_singular.laws.chang_khatib import ControllerGains
 from drake_singular.scenarios import Waypoint, load_scenario
-from drake_singular.simulation import make_control_plant, run_scenario
-from drake_singular.strategy import ControllerGains
+from drake_singular.scenarios.run import make_control_plant, run_scenario
+from drake_singular.systems.controller import SingularityController
 
 Q = np.array([0.0, 0.3, -1.2, 0.0, 0.6, 0.0])
 V = np.array([0.2, -0.1, 0.3, 0.5, -0.4, 0.2])

@@ -15,7 +15,7 @@ import pytest
 from pydrake.multibody.plant import MultibodyPlant
 
 from drake_singular import cli
-from drake_singular.nullspace_3r import (
+from drake_singular.experiments.nullspace_3r import (
     NullSpaceDemoController,
     make_planar_3r_plant,
     run_nullspace_3r,
@@ -177,18 +177,18 @@ def test_controller_rejects_bad_arguments():
 
 @pytest.fixture
 def plots_module(monkeypatch):
-    """The real drake_singular.plots if it exists, else a stand-in that records its call."""
+    """The real drake_singular.viz.plots if it exists, else a stand-in that records its call."""
     calls = []
-    if importlib.util.find_spec("drake_singular.plots") is not None:
+    if importlib.util.find_spec("drake_singular.viz.plots") is not None:
         return None, calls
-    stub = types.ModuleType("drake_singular.plots")
+    stub = types.ModuleType("drake_singular.viz.plots")
 
     def plot_nullspace_3r(results, path):
         calls.append(results)
         Path(path).write_bytes(b"\x89PNG stand-in")
 
     stub.plot_nullspace_3r = plot_nullspace_3r
-    monkeypatch.setitem(sys.modules, "drake_singular.plots", stub)
+    monkeypatch.setitem(sys.modules, "drake_singular.viz.plots", stub)
     return stub, calls
 
 

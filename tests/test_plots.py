@@ -10,8 +10,9 @@ import pytest
 from _sim_log import make_puma_log
 from pydrake.multibody.plant import MultibodyPlant
 
-from drake_singular import add_planar_3r, plots
-from drake_singular.plots import orientation_error, plot_nullspace_3r, plot_scenario
+from drake_singular import add_planar_3r
+from drake_singular.viz import plots
+from drake_singular.viz.plots import orientation_error, plot_nullspace_3r, plot_scenario
 
 
 @pytest.fixture(scope="module")

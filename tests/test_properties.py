@@ -25,7 +25,7 @@ from hypothesis import strategies as st
 from pydrake.common.eigen_geometry import AngleAxis
 from pydrake.math import RigidTransform, RotationMatrix
 
-from drake_singular.stress import SNAP_SETS, ActuationProbe, snap_exactly
+from drake_singular.experiments.stress import SNAP_SETS, ActuationProbe, snap_exactly
 
 SETTINGS = dict(
     derandomize=True, deadline=None, database=None, suppress_health_check=[HealthCheck.too_slow]

@@ -15,7 +15,7 @@ from _sim_log import make_puma_log
 from pydrake.multibody.plant import MultibodyPlant
 
 from drake_singular import add_planar_3r
-from drake_singular.replay import check_self_contained, write_replay_html
+from drake_singular.viz.replay import check_self_contained, write_replay_html
 
 FPS = 32
 CHROMIUM = Path("/usr/bin/chromium")

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from drake_singular.scenarios import list_scenarios, load_scenario
-from drake_singular.simulation import compute_metrics, elbow_posture_sign, run_scenario
+from drake_singular.scenarios.run import compute_metrics, elbow_posture_sign, run_scenario
 
 pytestmark = pytest.mark.slow
 

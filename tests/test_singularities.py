@@ -39,8 +39,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import JacobianWrtVariable
 
 from drake_singular import cli
-from drake_singular.analysis import analyze_configuration, parse_q
-from drake_singular.generic import GenericSingularities
+from drake_singular.experiments.analysis import analyze_configuration, parse_q
 from drake_singular.robots import add_planar_3r, add_puma560, model_path
 from drake_singular.singularities import (
     ROTATIONAL,
@@ -49,6 +48,7 @@ from drake_singular.singularities import (
     reduced_jacobian,
     reduced_opspace,
 )
+from drake_singular.singularities.numeric import GenericSingularities
 
 SEED = 1995
 WRIST = slice(3, 6)  # the wrist joints: null(J_v) at its generic rank

@@ -17,9 +17,7 @@ import numpy as np
 import pytest
 
 from drake_singular.cli import main
-from drake_singular.simulation import CONTROLLERS, make_control_plant, snap_to_singularities
-from drake_singular.singularities import Puma560Singularities
-from drake_singular.sweep import (
+from drake_singular.experiments.sweep import (
     case_id_of,
     deterministic_part,
     expand_cases,
@@ -27,7 +25,13 @@ from drake_singular.sweep import (
     read_rows,
     run_sweep,
 )
-from drake_singular.sweep_report import markdown_report, percentiles, success_by_distance
+from drake_singular.experiments.sweep.report import (
+    markdown_report,
+    percentiles,
+    success_by_distance,
+)
+from drake_singular.scenarios.run import CONTROLLERS, make_control_plant, snap_to_singularities
+from drake_singular.singularities import Puma560Singularities
 
 BASELINES = ("osc_pinv", "osc_dls", "osc_adaptive_dls", "osc_truncated", "diffik")
 

@@ -17,8 +17,7 @@ import numpy as np
 import pytest
 from pydrake.multibody.plant import MultibodyPlant
 
-from drake_singular.controller import SingularityController
-from drake_singular.generic import GenericSingularities
+from drake_singular.laws.chang_khatib import ControllerGains
 from drake_singular.robots import add_puma560, model_path
 from drake_singular.scenarios import (
     NAMED_SINGULARITIES,
@@ -28,9 +27,10 @@ from drake_singular.scenarios import (
     load_scenario,
     load_scenario_file,
 )
-from drake_singular.simulation import make_control_plant, operational_frame
+from drake_singular.scenarios.run import make_control_plant, operational_frame
 from drake_singular.singularities import Puma560Singularities
-from drake_singular.strategy import ControllerGains
+from drake_singular.singularities.numeric import GenericSingularities
+from drake_singular.systems.controller import SingularityController
 
 
 @pytest.fixture(scope="module")

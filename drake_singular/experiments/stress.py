@@ -12,7 +12,7 @@ What runs (all on the PUMA 560, closed loop unless said otherwise):
   in 0.1 s (≈ 10× the speed the arm can follow);
 - **model error and faults** (:func:`fault_variants`): joint friction, an unknown
   1 kg payload, sensor noise and halved torque limits, each a variant of a built-in
-  scenario run through :func:`~drake_singular.simulation.run_scenario`;
+  scenario run through :func:`~drake_singular.scenarios.run.run_scenario`;
 - **long run** (:func:`long_run`): 60 s of repeated entries into and exits out of the
   elbow and wrist locks, with error statistics per 10 s window and the process's
   resident memory at 10 s and at the end;
@@ -45,10 +45,9 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import LogVectorOutput
 
-from drake_singular.controller import PoseTrajectorySource, SingularityController, effort_limits_of
 from drake_singular.robots import add_puma560
 from drake_singular.scenarios import Criteria, Scenario, Waypoint, load_scenario
-from drake_singular.simulation import (
+from drake_singular.scenarios.run import (
     build_trajectory,
     check_criteria,
     make_control_plant,
@@ -58,6 +57,11 @@ from drake_singular.simulation import (
     snap_to_singularities,
 )
 from drake_singular.singularities import Puma560Singularities
+from drake_singular.systems.controller import (
+    PoseTrajectorySource,
+    SingularityController,
+    effort_limits_of,
+)
 
 #: A joint faster than this (rad/s) counts as unbounded (the PUMA's joints do ≲ 4 rad/s).
 MAX_JOINT_SPEED_RAD_S = 20.0
@@ -323,7 +327,7 @@ def build_closed_loop(
 ) -> dict:
     """PUMA plant + SingularityController + trajectory source (+ fault injector) + monitor.
 
-    Like :func:`~drake_singular.simulation.build_scenario_diagram` for a nominal
+    Like :func:`~drake_singular.scenarios.run.build_scenario_diagram` for a nominal
     PUMA scenario (no friction, payload or noise), plus: the controller's
     ``on_invalid_input`` mode; an optional :class:`InputFaultInjector` built from
     ``fault`` (its keyword arguments); a :class:`RunMonitor`; and, if ``log``,
@@ -833,7 +837,7 @@ class ActuationProbe:
 
 
 def snap_exactly(plant, q, names) -> np.ndarray:
-    """:func:`~drake_singular.simulation.snap_to_singularities`, made exact for the overhead.
+    """:func:`~drake_singular.scenarios.run.snap_to_singularities`, made exact for the overhead.
 
     ``snap_to_singularities`` finds s_o(q2) = 0 by Newton from q2, which can stall on a
     non-root (e.g. q = 0 with the elbow stretched: |s_o| = 0.48 m after 50 steps). With

@@ -1,6 +1,6 @@
 """Baseline controllers users compare the singularity strategy against (method.md, "Baselines").
 
-Every baseline has the ports of :class:`~drake_singular.controller.SingularityController`
+Every baseline has the ports of :class:`~drake_singular.systems.controller.SingularityController`
 (same names, sizes and units), clips to the same effort limits and reports it on
 ``actuation_clipped``, never emits NaN, and reports the same diagnostics (singularity
 measures, neighbourhoods and directions from the same singularity model, the task
@@ -20,7 +20,7 @@ Mixed units. ``J A⁻¹ Jᵀ`` has rotational rows in 1/(kg·m²), translational
 1/kg. Damping and thresholds act on the *scaled* mobility
 ``M = S J A⁻¹ Jᵀ S`` with ``S = diag(L, L, L, 1, 1, 1)`` (rows ``[L ω; v]``, both m/s)
 and ``L`` the arm's characteristic length (PUMA wrist centre: 0.625 m, the largest
-lever arm, see :class:`~drake_singular.generic.GenericSingularities`); M is in 1/kg
+lever arm, see :class:`~drake_singular.singularities.numeric.GenericSingularities`); M is in 1/kg
 and ``Λ = S f(M) S``. Its eigenvalues mᵢ = σᵢ² are the squared singular values of the
 mass-weighted Jacobian ``S J A^(−1/2)`` (σ in kg^-½); on the PUMA, measured:
 σ ≈ 0.40 |s_e| kg^-½/m at the elbow lock, σ ≈ 0.84 |s_w| kg^-½ at the wrist lock,
@@ -55,8 +55,8 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import Frame
 from pydrake.systems.framework import Diagram, DiagramBuilder, LeafSystem, ValueProducer
 
-from drake_singular.controller import SingularityController, _TickHolder, effort_limits_of
-from drake_singular.strategy import TickResult, desired_task_acceleration, pose_error
+from drake_singular.laws.chang_khatib import TickResult, desired_task_acceleration, pose_error
+from drake_singular.systems.controller import SingularityController, _TickHolder, effort_limits_of
 
 # -- the math, on numpy arrays ----------------------------------------------------------
 
@@ -138,7 +138,7 @@ def finish_tick(tau, g, A, v, effort_limits, kd_null, task_error, sings, held=No
 
 
 def _characteristic_length(plant, frame_E, p_EoEp_E) -> float:
-    from drake_singular.generic import GenericSingularities
+    from drake_singular.singularities.numeric import GenericSingularities
 
     return float(GenericSingularities(plant, frame_E, p_EoEp_E=p_EoEp_E).characteristic_length)
 
@@ -584,7 +584,7 @@ class DiffIkController(Diagram):
             if is_puma560(plant):
                 singularities = Puma560Singularities(plant)
             else:
-                from drake_singular.generic import GenericSingularities
+                from drake_singular.singularities.numeric import GenericSingularities
 
                 singularities = GenericSingularities(plant, frame_E)
         limits = (
@@ -724,13 +724,3 @@ BASELINES = {
     "osc_truncated": _osc_factory(TruncatedOsc),
     "diffik": make_diffik_controller,
 }
-
-
-def _register():
-    from drake_singular.simulation import CONTROLLERS
-
-    for name, factory in BASELINES.items():
-        CONTROLLERS.setdefault(name, factory)
-
-
-_register()

@@ -19,13 +19,13 @@ from dataclasses import dataclass
 from typing import Callable
 
 import drake_singular
-from drake_singular.analysis import analyze_add_arguments, analyze_cli
-from drake_singular.bench import bench_add_arguments, bench_cli
-from drake_singular.nullspace_3r import nullspace_3r_add_arguments, nullspace_3r_cli
-from drake_singular.scenario_cli import list_add_arguments, list_cli, run_add_arguments, run_cli
-from drake_singular.stress import stress_add_arguments, stress_cli
-from drake_singular.sweep import sweep_add_arguments, sweep_cli
-from drake_singular.sweep_report import sweep_report_add_arguments, sweep_report_cli
+from drake_singular.cli.scenario import list_add_arguments, list_cli, run_add_arguments, run_cli
+from drake_singular.experiments.analysis import analyze_add_arguments, analyze_cli
+from drake_singular.experiments.bench import bench_add_arguments, bench_cli
+from drake_singular.experiments.nullspace_3r import nullspace_3r_add_arguments, nullspace_3r_cli
+from drake_singular.experiments.stress import stress_add_arguments, stress_cli
+from drake_singular.experiments.sweep import sweep_add_arguments, sweep_cli
+from drake_singular.experiments.sweep.report import sweep_report_add_arguments, sweep_report_cli
 
 PROG = "drake-singular"
 EXIT_USAGE = 2
@@ -129,11 +129,3 @@ def main(argv: list[str] | None = None) -> int:
     except OSError as error:  # e.g. an output file that cannot be written
         print(f"{PROG} {args.command}: error: {error}", file=sys.stderr)
         return EXIT_USAGE
-
-
-if __name__ == "__main__":
-    # Re-enter through the imported module so that `python -m drake_singular.cli` and the
-    # console script share one UsageError class (this file runs as __main__ here).
-    from drake_singular.cli import main as _main
-
-    sys.exit(_main())

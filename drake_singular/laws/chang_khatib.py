@@ -35,7 +35,7 @@ from drake_singular.singularities import ROTATIONAL, TRANSLATIONAL, Singularity,
 
 @dataclass
 class ControllerGains:
-    """Gains of :class:`~drake_singular.controller.SingularityController`.
+    """Gains of :class:`~drake_singular.systems.controller.SingularityController`.
 
     Task-space gains act on accelerations (the controller multiplies by Λ), so they
     are per unit mass: kp in 1/s², kd in 1/s. The defaults give a critically damped

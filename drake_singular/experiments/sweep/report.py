@@ -1,6 +1,6 @@
 """Reports of sweep rows: ``drake-singular sweep-report rows.jsonl --markdown r.md --plot r.png``.
 
-From the JSON Lines rows of :func:`drake_singular.sweep.run_sweep`:
+From the JSON Lines rows of :func:`drake_singular.experiments.sweep.run_sweep`:
 
 - success rate per controller × singularity (a case succeeds when it ran without error
   and met every acceptance criterion of its scenario);
@@ -273,7 +273,7 @@ def sweep_report_add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def sweep_report_cli(args: argparse.Namespace) -> int:
     from drake_singular.cli import UsageError
-    from drake_singular.sweep import read_rows
+    from drake_singular.experiments.sweep import read_rows
 
     if not args.path.is_file():
         raise UsageError(f"no such file: {args.path}")
@@ -282,7 +282,7 @@ def sweep_report_cli(args: argparse.Namespace) -> int:
     except ValueError as e:
         raise UsageError(str(e)) from None
     if args.spec:
-        from drake_singular.sweep import expand_cases, load_sweep_spec
+        from drake_singular.experiments.sweep import expand_cases, load_sweep_spec
 
         try:
             spec = load_sweep_spec(args.spec, check_controllers=False)

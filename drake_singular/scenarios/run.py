@@ -15,14 +15,15 @@ from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import LogVectorOutput
 from pydrake.trajectories import PiecewisePose
 
-from drake_singular.controller import (
+from drake_singular.robots import add_planar_3r, add_puma560
+from drake_singular.scenarios import Scenario, load_scenario
+from drake_singular.singularities import ROTATIONAL, Puma560Singularities
+from drake_singular.systems.baselines import BASELINES
+from drake_singular.systems.controller import (
     PoseTrajectorySource,
     SingularityController,
     effort_limits_of,
 )
-from drake_singular.robots import add_planar_3r, add_puma560
-from drake_singular.scenarios import Scenario, load_scenario
-from drake_singular.singularities import ROTATIONAL, Puma560Singularities
 
 #: For the PUMA elbow, the sign of s_e for each posture: with the arm reaching forward
 #: (q2 in (−π/2, π/2)), s_e < 0 puts the elbow above the shoulder→wrist line.
@@ -239,7 +240,7 @@ def make_singularity_controller(
 
 #: Controller kind → factory(control_plant, frame_E, scenario, effort_limits) -> LeafSystem
 #: with the ports of SingularityController.
-CONTROLLERS = {"singularity": make_singularity_controller}
+CONTROLLERS = {"singularity": make_singularity_controller, **BASELINES}
 
 
 # -- running -----------------------------------------------------------------------------
@@ -258,8 +259,6 @@ def build_scenario_diagram(scenario: Scenario, controller: str = "singularity"):
 
     Returns a dict with the diagram and its parts.
     """
-    if controller not in CONTROLLERS:
-        import drake_singular.baselines  # noqa: F401  (registers the baseline kinds)
     if controller not in CONTROLLERS:
         raise ValueError(f"unknown controller {controller!r}; known: {sorted(CONTROLLERS)}")
     builder = DiagramBuilder()

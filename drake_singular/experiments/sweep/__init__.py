@@ -7,7 +7,7 @@ A sweep spec (YAML, loaded with Drake's ``yaml_load_typed`` like the scenarios) 
 start is crossed with the family's grids (postures × durations × gains × εᵢ) and the
 controllers to compare. :func:`expand_cases` turns a spec into a deterministic list of
 :class:`Case` (a :class:`~drake_singular.scenarios.Scenario`, a controller kind of
-:data:`~drake_singular.simulation.CONTROLLERS` and a stable ``case_id``).
+:data:`~drake_singular.scenarios.run.CONTROLLERS` and a stable ``case_id``).
 
 Example (``drake_singular/sweeps/puma_all.yaml`` is the built-in one)::
 
@@ -31,7 +31,7 @@ crc32(family name), k])``, so adding samples or families never changes the other
 
 - q = ``start.q0`` (default: a pose near the singularity) + U(±``start.jitter_rad``) on
   every joint, moved to the nearest configuration where sᵢ = 0 (the scenario's
-  ``snap_to``, :func:`~drake_singular.simulation.snap_to_singularities`);
+  ``snap_to``, :func:`~drake_singular.scenarios.run.snap_to_singularities`);
 - the first ``start.exact`` samples start there exactly (the case's scenario has
   ``snap_to: [singularity]``); the others are moved off it, by the minimum-norm
   joint-space Newton step on sᵢ(q), to |sᵢ| ~ U(``start.measure``) (m for elbow and
@@ -83,8 +83,8 @@ from pathlib import Path
 
 import numpy as np
 
+from drake_singular.laws.chang_khatib import ControllerGains
 from drake_singular.scenarios import Scenario, Waypoint
-from drake_singular.strategy import ControllerGains
 
 #: Starts used when a family gives no ``start.q0`` (rad): regular poses near each
 #: singularity; the sampler snaps them onto it.
@@ -289,24 +289,14 @@ def _check_range(bad, key, values, lo, hi, *, open_hi=False):
 
 
 def known_controllers() -> list:
-    """Sorted controller kinds of ``simulation.CONTROLLERS`` (baselines included if present)."""
-    _import_baselines()
-    from drake_singular.simulation import CONTROLLERS
+    """Sorted controller kinds of ``scenarios.run.CONTROLLERS``."""
+    from drake_singular.scenarios.run import CONTROLLERS
 
     return sorted(CONTROLLERS)
 
 
-def _import_baselines():
-    # The baseline controllers register themselves in CONTROLLERS when imported.
-    try:
-        import drake_singular.baselines  # noqa: F401
-    except ModuleNotFoundError as e:
-        if e.name != "drake_singular.baselines":
-            raise
-
-
 def sweeps_dir() -> Path:
-    return Path(str(resources.files("drake_singular.sweeps")))
+    return Path(str(resources.files("drake_singular.experiments.sweep") / "data"))
 
 
 def load_sweep_spec(name_or_path, *, check_controllers: bool = True) -> SweepSpec:
@@ -443,7 +433,7 @@ def expand_cases(spec: SweepSpec, *, controllers: typing.Optional[list] = None) 
     innermost (so ``--limit`` keeps whole comparisons). ``controllers``, if given,
     replaces every family's controller list.
     """
-    from drake_singular.simulation import (
+    from drake_singular.scenarios.run import (
         elbow_posture_sign,
         make_control_plant,
         snap_to_singularities,
@@ -640,8 +630,7 @@ def run_case(
     drake_log.addHandler(capture)
     drake_log.propagate = False
     try:
-        _import_baselines()
-        from drake_singular.simulation import run_scenario
+        from drake_singular.scenarios.run import run_scenario
 
         result = run_scenario(case.scenario, controller=case.controller, progress=progress)
         metrics = {k: v for k, v in result.metrics.items() if k not in ("passed", "failures")}
@@ -915,7 +904,9 @@ def _process_context():
         # The fork server imports pydrake once; each worker forks from it with pydrake
         # loaded but before any Drake object or thread exists in a worker.
         ctx = multiprocessing.get_context("forkserver")
-        ctx.set_forkserver_preload(["drake_singular.sweep", "drake_singular.simulation"])
+        ctx.set_forkserver_preload(
+            ["drake_singular.experiments.sweep", "drake_singular.scenarios.run"]
+        )
         return ctx
     return multiprocessing.get_context("spawn")
 

@@ -448,7 +448,7 @@ def nullspace_3r_cli(args: argparse.Namespace) -> int:
     _check_output_path(args.json, "--json")
     _check_output_path(args.plot, "--plot")
     if args.plot is not None:  # import before the simulation, so a broken install fails fast
-        from drake_singular.plots import plot_nullspace_3r
+        from drake_singular.viz.plots import plot_nullspace_3r
     results = run_nullspace_3r(duration=args.duration)
     summary = figures(results)
     for projector in PROJECTORS:

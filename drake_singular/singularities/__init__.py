@@ -5,7 +5,7 @@ One interface, :class:`SingularityModel`, with two implementations:
 - :class:`Puma560Singularities` — analytic, from the factorization of det J of the
   PUMA 560 (method.md): elbow lock (Type 1), overhead lock (Type 2), wrist lock
   (Type 2).
-- :class:`drake_singular.generic.GenericSingularities` — numeric, for any arm
+- :class:`drake_singular.singularities.numeric.GenericSingularities` — numeric, for any arm
   (SVD of the Jacobian).
 
 Directions are unit 6-vectors ``[ω; v]`` in the world frame W. A *translational*

@@ -13,14 +13,14 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import Frame
 from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
 
-from drake_singular.opspace import check_operational_point, eval_opspace_terms
-from drake_singular.singularities import Puma560Singularities, SingularityModel
-from drake_singular.strategy import (
+from drake_singular.laws.chang_khatib import (
     ControllerGains,
     StrategyConfig,
     blend_weight,
     singularity_torques,
 )
+from drake_singular.opspace import check_operational_point, eval_opspace_terms
+from drake_singular.singularities import Puma560Singularities, SingularityModel
 
 _INVALID_INPUT_MODES = ("raise", "hold")
 _EYE3 = np.eye(3)
@@ -59,7 +59,7 @@ class SingularityController(LeafSystem):
     that reduced Jacobian (through J̄ᵣ = A⁻¹JᵣᵀΛᵣ) steering the singular directions —
     Type 1 (PUMA elbow) by sᵢ(q) as a task coordinate, Type 2 (wrist, overhead) by
     holding the singular direction or turning it orthogonal to a commanded motion.
-    See :mod:`drake_singular.strategy` for the equations and the hand-over.
+    See :mod:`drake_singular.laws.chang_khatib` for the equations and the hand-over.
 
     .. pydrake_system::
 
@@ -167,7 +167,7 @@ class SingularityController(LeafSystem):
             if is_puma560(plant) and not excluded_rows:
                 singularities = Puma560Singularities(plant)
             else:
-                from drake_singular.generic import GenericSingularities
+                from drake_singular.singularities.numeric import GenericSingularities
 
                 singularities = GenericSingularities(
                     plant, frame_E, p_EoEp_E=p, task_rows=task_rows
@@ -345,7 +345,7 @@ class SingularityController(LeafSystem):
     def _torque_law(self, terms, v, sings, X_d, V_d, A_d, held):
         """The TickResult of one tick from the plant terms and the inputs.
 
-        Subclasses (the baselines of :mod:`drake_singular.baselines`) override this
+        Subclasses (the baselines of :mod:`drake_singular.systems.baselines`) override this
         to replace the singularity strategy and keep the ports, the input checks and
         the diagnostics.
         """
@@ -363,7 +363,7 @@ class SingularityController(LeafSystem):
         )
 
     def _hold_result(self, pc, v, held):
-        from drake_singular.strategy import TickResult
+        from drake_singular.laws.chang_khatib import TickResult
 
         plant = self._plant
         g = -plant.CalcGravityGeneralizedForces(pc)

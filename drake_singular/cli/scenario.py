@@ -138,13 +138,9 @@ def run_and_write(
 ):
     """Runs ``scenario`` and writes the metrics JSON, the log, the figure and the replay."""
     from drake_singular.cli import UsageError
-    from drake_singular.plots import plot_scenario
-    from drake_singular.simulation import CONTROLLERS, run_scenario, save_log
+    from drake_singular.scenarios.run import CONTROLLERS, run_scenario, save_log
+    from drake_singular.viz.plots import plot_scenario
 
-    try:
-        import drake_singular.baselines  # noqa: F401  (registers the baseline kinds)
-    except ImportError:
-        pass
     if controller not in CONTROLLERS:
         raise UsageError(f"unknown controller {controller!r}; known: {sorted(CONTROLLERS)}")
     progress = _Progress(not quiet, scenario.name)
@@ -160,7 +156,7 @@ def run_and_write(
     )
     plot_scenario(result.log, paths["plot"], title=title)
     if replay:
-        from drake_singular.replay import write_replay_html
+        from drake_singular.viz.replay import write_replay_html
 
         write_replay_html(result.log, paths["html"])
     return result

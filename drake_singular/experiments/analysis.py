@@ -3,13 +3,14 @@
 :func:`analyze_configuration` builds the robot's plant, evaluates its task Jacobian at q
 and reports the rank, the singular values of the *scaled* task Jacobian (rows
 ``[L·ω; v]``, L the characteristic length of
-:class:`~drake_singular.generic.GenericSingularities`, so every singular value is in m/s
+:class:`~drake_singular.singularities.numeric.GenericSingularities`, so every singular value
+is in m/s
 per rad/s) and each singularity of the robot's model (name, measure, ε, active, type,
 kind, direction):
 
 - ``puma560``: the analytic :class:`~drake_singular.singularities.Puma560Singularities`
   at the wrist centre (origin of ``link6``), full 6-D task;
-- ``planar_3r``: the numeric :class:`~drake_singular.generic.GenericSingularities` at
+- ``planar_3r``: the numeric :class:`~drake_singular.singularities.numeric.GenericSingularities` at
   the origin of ``ee``, task rows (ωz, vx, vy).
 """
 
@@ -26,7 +27,6 @@ from typing import Callable
 import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 
-from drake_singular.generic import ROW_NAMES, GenericSingularities
 from drake_singular.robots import (
     PLANAR_3R_JOINT_NAMES,
     PUMA560_JOINT_NAMES,
@@ -34,6 +34,7 @@ from drake_singular.robots import (
     add_puma560,
 )
 from drake_singular.singularities import Puma560Singularities
+from drake_singular.singularities.numeric import ROW_NAMES, GenericSingularities
 
 
 @dataclass(frozen=True)

@@ -2,9 +2,9 @@
 
 Three measurements in one run (JSON and a markdown table):
 
-1. **Scenario matrix**: :func:`~drake_singular.simulation.run_scenario` for each
+1. **Scenario matrix**: :func:`~drake_singular.scenarios.run.run_scenario` for each
    scenario and controller kind (ours is ``singularity``; the baselines are those of
-   :mod:`drake_singular.baselines`) — the run's metrics and its pass/fail against the
+   :mod:`drake_singular.systems.baselines`) — the run's metrics and its pass/fail against the
    scenario's own criteria.
 2. **Cost of a tick** of our controller on ``elbow_wrist_exit`` (see :func:`tick_cost`):
    µs per ``actuation`` evaluation (median, 95th percentile) replaying a run's states,
@@ -38,8 +38,7 @@ CHAIN_SIZES = (3, 6, 12, 24)
 
 def controller_kinds() -> list[str]:
     """Ours first, then the baselines, in registration order."""
-    import drake_singular.baselines  # noqa: F401  (registers the baselines)
-    from drake_singular.simulation import CONTROLLERS
+    from drake_singular.scenarios.run import CONTROLLERS
 
     return ["singularity"] + [k for k in CONTROLLERS if k != "singularity"]
 
@@ -77,7 +76,7 @@ def _summary(result, scenario: str, controller: str) -> dict:
 def run_matrix(scenarios, controllers, *, progress=None, reuse=None) -> list[dict]:
     """One row of metrics per (scenario, controller); ``reuse`` maps such a pair to an
     already computed ScenarioResult."""
-    from drake_singular.simulation import run_scenario
+    from drake_singular.scenarios.run import run_scenario
 
     rows = []
     for s in scenarios:
@@ -153,7 +152,7 @@ def _idc_wall_time(scenario, q_log, t_log, *, chunk: float = 0.05) -> float:
     from pydrake.trajectories import PiecewisePolynomial
 
     from drake_singular.robots import add_puma560
-    from drake_singular.simulation import make_control_plant
+    from drake_singular.scenarios.run import make_control_plant
 
     builder = DiagramBuilder()
     plant = builder.AddSystem(MultibodyPlant(scenario.time_step))
@@ -213,7 +212,7 @@ def tick_cost(
     closed-loop run. Returns the figures and the runs' raw numbers.
     """
     from drake_singular.scenarios import load_scenario
-    from drake_singular.simulation import build_scenario_diagram, run_scenario
+    from drake_singular.scenarios.run import build_scenario_diagram, run_scenario
 
     sc = load_scenario(scenario)
     runs = [first_run] if first_run is not None else []
@@ -312,8 +311,8 @@ def scaling(sizes=CHAIN_SIZES, *, ticks: int = 1000, seed: int = 0, progress=Non
     ``ticks`` random states (q ~ U(−1, 1) rad, v ~ N(0, 0.3²) rad/s, fixed seed), the
     desired pose 1 cm from the current one; timed as :func:`time_actuation`.
     """
-    from drake_singular.controller import SingularityController
-    from drake_singular.generic import GenericSingularities
+    from drake_singular.singularities.numeric import GenericSingularities
+    from drake_singular.systems.controller import SingularityController
 
     out = {}
     rng = np.random.default_rng(seed)
@@ -456,7 +455,7 @@ def run_bench(*, quick: bool = False, scenarios=None, controllers=None, progress
     from importlib import metadata
 
     from drake_singular.scenarios import list_scenarios
-    from drake_singular.simulation import run_scenario
+    from drake_singular.scenarios.run import run_scenario
 
     say = progress or (lambda msg: None)
     if scenarios is None:

@@ -31,8 +31,16 @@ PUMA560_POSES = {
 
 
 def models_dir() -> Path:
-    """The directory holding the URDFs and package.xml (inside the installed package)."""
-    path = Path(str(resources.files(f"{PACKAGE_NAME}.models")))
+    """The directory holding the URDFs and package.xml.
+
+    Installed, it is the package ``drake_singular.models``; imported from a source
+    checkout (the repository root on ``sys.path``, as worker processes started there
+    have it), that package does not exist and the top-level ``models/`` is used.
+    """
+    try:
+        path = Path(str(resources.files(f"{PACKAGE_NAME}.models")))
+    except ModuleNotFoundError:
+        path = Path(__file__).resolve().parents[2] / "models"
     if not (path / "package.xml").is_file():
         raise FileNotFoundError(f"drake_singular models: no package.xml in {path}")
     return path

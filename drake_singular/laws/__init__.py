@@ -1,0 +1,1 @@
+"""Torque laws: the Chang–Khatib singularity strategy and the operational-space baselines."""

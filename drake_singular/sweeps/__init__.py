@@ -1,1 +1,0 @@
-"""Built-in sweep specs (YAML); see :mod:`drake_singular.sweep` for the format."""

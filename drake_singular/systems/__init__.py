@@ -1,0 +1,1 @@
+"""Drake systems: the controller LeafSystem, trajectory sources, baselines as systems."""
