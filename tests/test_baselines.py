@@ -19,9 +19,9 @@ from pydrake.math import RigidTransform, RotationMatrix
 
 from drake_singular.opspace import eval_opspace_terms
 from drake_singular.scenarios import load_scenario
-from drake_singular.scenarios.run import CONTROLLERS, make_control_plant, run_scenario
+from drake_singular.scenarios.controllers import CONTROLLERS
+from drake_singular.scenarios.run import make_control_plant, run_scenario
 from drake_singular.systems.baselines import (
-    BASELINES,
     AdaptiveDampedOsc,
     DampedOsc,
     DiffIkController,
@@ -34,7 +34,7 @@ from drake_singular.systems.baselines import (
 )
 from drake_singular.systems.controller import effort_limits_of
 
-KINDS = tuple(BASELINES)
+KINDS = tuple(k for k in CONTROLLERS if k != "singularity")
 OSC_EXACT_WHEN_REGULAR = ("osc_pinv", "osc_adaptive_dls", "osc_truncated")
 # Regular: s_e = 0.35 m, s_o = 0.44 m, s_w = 0.78, far outside every ε; the smallest
 # singular value of the scaled mass-weighted Jacobian is 0.143 kg^-½, above the

@@ -4,8 +4,9 @@ acceptance figures asserted on the metrics (the same numbers the JSON reports)."
 import numpy as np
 import pytest
 
+from drake_singular.robots import elbow_posture_sign
 from drake_singular.scenarios import list_scenarios, load_scenario
-from drake_singular.scenarios.run import compute_metrics, elbow_posture_sign, run_scenario
+from drake_singular.scenarios.run import compute_metrics, run_scenario
 
 pytestmark = pytest.mark.slow
 

@@ -30,7 +30,8 @@ from drake_singular.experiments.sweep.report import (
     percentiles,
     success_by_distance,
 )
-from drake_singular.scenarios.run import CONTROLLERS, make_control_plant, snap_to_singularities
+from drake_singular.scenarios.controllers import CONTROLLERS
+from drake_singular.scenarios.run import make_control_plant, snap_to_singularities
 from drake_singular.singularities import Puma560Singularities
 
 BASELINES = ("osc_pinv", "osc_dls", "osc_adaptive_dls", "osc_truncated", "diffik")

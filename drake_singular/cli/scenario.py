@@ -138,7 +138,8 @@ def run_and_write(
 ):
     """Runs ``scenario`` and writes the metrics JSON, the log, the figure and the replay."""
     from drake_singular.cli import UsageError
-    from drake_singular.scenarios.run import CONTROLLERS, run_scenario, save_log
+    from drake_singular.scenarios.controllers import CONTROLLERS
+    from drake_singular.scenarios.run import run_scenario, save_log
     from drake_singular.viz.plots import plot_scenario
 
     if controller not in CONTROLLERS:

@@ -38,7 +38,7 @@ CHAIN_SIZES = (3, 6, 12, 24)
 
 def controller_kinds() -> list[str]:
     """Ours first, then the baselines, in registration order."""
-    from drake_singular.scenarios.run import CONTROLLERS
+    from drake_singular.scenarios.controllers import CONTROLLERS
 
     return ["singularity"] + [k for k in CONTROLLERS if k != "singularity"]
 

@@ -38,30 +38,30 @@ import time
 from pathlib import Path
 
 import numpy as np
-from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import BasicVector, DiagramBuilder, LeafSystem
+from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import LogVectorOutput
 
 from drake_singular.robots import add_puma560
 from drake_singular.scenarios import Criteria, Scenario, Waypoint, load_scenario
+from drake_singular.scenarios.controllers import make_singularity_controller
 from drake_singular.scenarios.run import (
     build_trajectory,
     check_criteria,
     make_control_plant,
-    make_singularity_controller,
     operational_frame,
     run_scenario,
     snap_to_singularities,
 )
 from drake_singular.singularities import Puma560Singularities
 from drake_singular.systems.controller import (
-    PoseTrajectorySource,
     SingularityController,
     effort_limits_of,
 )
+from drake_singular.systems.disturbances import InputFaultInjector
+from drake_singular.systems.trajectory import PoseTrajectorySource
 
 #: A joint faster than this (rad/s) counts as unbounded (the PUMA's joints do ≲ 4 rad/s).
 MAX_JOINT_SPEED_RAD_S = 20.0
@@ -115,86 +115,6 @@ def rss_mb() -> dict:
 
 
 # -- systems ----------------------------------------------------------------------------
-
-
-class InputFaultInjector(LeafSystem):
-    """Passes a desired pose, twist and acceleration through, corrupted during a window.
-
-    .. pydrake_system::
-
-        name: InputFaultInjector
-        input_ports:
-        - X_WE_in
-        - V_WE_in
-        - A_WE_in
-        output_ports:
-        - X_WE
-        - V_WE
-        - A_WE
-
-    During ``start ≤ t < start + duration`` the outputs named in ``corrupt`` (a subset
-    of ``"X_WE"``, ``"V_WE"``, ``"A_WE"``) carry ``value`` (NaN by default): every
-    entry of V or A, the translation of X. Outside the window they are the inputs.
-
-    Args:
-        start, duration: the fault window (s).
-        corrupt: which outputs to corrupt.
-        value: the bad value (NaN or ±inf).
-    """
-
-    def __init__(
-        self,
-        *,
-        start: float,
-        duration: float,
-        corrupt=("X_WE", "V_WE"),
-        value: float = float("nan"),
-    ):
-        super().__init__()
-        corrupt = tuple(corrupt)
-        for name in corrupt:
-            if name not in ("X_WE", "V_WE", "A_WE"):
-                raise ValueError(f"corrupt: unknown output {name!r}; known: X_WE, V_WE, A_WE")
-        if not (math.isfinite(start) and math.isfinite(duration) and duration > 0):
-            raise ValueError(f"need a finite start and duration > 0 (s), got {start}, {duration}")
-        self._t0, self._t1 = float(start), float(start) + float(duration)
-        self._corrupt = corrupt
-        self._value = float(value)
-        self._X_in = self.DeclareAbstractInputPort("X_WE_in", AbstractValue.Make(RigidTransform()))
-        self._V_in = self.DeclareVectorInputPort("V_WE_in", 6)
-        self._A_in = self.DeclareVectorInputPort("A_WE_in", 6)
-        time_ = self.time_ticket()
-        self.DeclareAbstractOutputPort(
-            "X_WE",
-            lambda: AbstractValue.Make(RigidTransform()),
-            self._CalcX,
-            prerequisites_of_calc={time_, self._X_in.ticket()},
-        )
-        self.DeclareVectorOutputPort(
-            "V_WE",
-            6,
-            lambda c, o: self._CalcVector(c, o, self._V_in, "V_WE"),
-            prerequisites_of_calc={time_, self._V_in.ticket()},
-        )
-        self.DeclareVectorOutputPort(
-            "A_WE",
-            6,
-            lambda c, o: self._CalcVector(c, o, self._A_in, "A_WE"),
-            prerequisites_of_calc={time_, self._A_in.ticket()},
-        )
-
-    def _faulty(self, context, name) -> bool:
-        return name in self._corrupt and self._t0 <= context.get_time() < self._t1
-
-    def _CalcX(self, context, value):
-        X = self._X_in.Eval(context)
-        if self._faulty(context, "X_WE"):
-            X = RigidTransform(X.rotation(), np.full(3, self._value))
-        value.set_value(X)
-
-    def _CalcVector(self, context, out: BasicVector, port, name):
-        x = port.Eval(context)
-        out.SetFromVector(np.full(6, self._value) if self._faulty(context, name) else x)
 
 
 class RunMonitor(LeafSystem):

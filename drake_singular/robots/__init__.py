@@ -126,3 +126,18 @@ def is_puma560(plant: MultibodyPlant) -> bool:
     except RuntimeError:
         return False
     return all(isinstance(j, RevoluteJoint) for j in joints)
+
+
+#: For the PUMA elbow, the sign of s_e for each posture: with the arm reaching forward
+#: (q2 in (−π/2, π/2)), s_e < 0 puts the elbow above the shoulder→wrist line.
+ELBOW_POSTURE_SIGNS = {"up": -1.0, "down": 1.0, "+": 1.0, "-": -1.0}
+
+
+#: The rows of [ω; v] an arm moving in the horizontal plane controls: ωz, vx, vy.
+PLANAR_TASK_ROWS = (2, 3, 4)
+
+
+def elbow_posture_sign(posture: str) -> float:
+    if posture not in ELBOW_POSTURE_SIGNS:
+        raise ValueError(f"posture must be one of {list(ELBOW_POSTURE_SIGNS)}, got {posture!r}")
+    return ELBOW_POSTURE_SIGNS[posture]

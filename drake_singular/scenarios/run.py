@@ -11,34 +11,17 @@ from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import SpatialInertia, UnitInertia
 from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import DiagramBuilder, LeafSystem
+from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 from pydrake.trajectories import PiecewisePose
 
-from drake_singular.robots import add_planar_3r, add_puma560
+from drake_singular.robots import add_planar_3r, add_puma560, elbow_posture_sign
 from drake_singular.scenarios import Scenario, load_scenario
+from drake_singular.scenarios.controllers import CONTROLLERS
 from drake_singular.singularities import ROTATIONAL, Puma560Singularities
-from drake_singular.systems.baselines import BASELINES
-from drake_singular.systems.controller import (
-    PoseTrajectorySource,
-    SingularityController,
-    effort_limits_of,
-)
-
-#: For the PUMA elbow, the sign of s_e for each posture: with the arm reaching forward
-#: (q2 in (−π/2, π/2)), s_e < 0 puts the elbow above the shoulder→wrist line.
-ELBOW_POSTURE_SIGNS = {"up": -1.0, "down": 1.0, "+": 1.0, "-": -1.0}
-
-
-#: The rows of [ω; v] an arm moving in the horizontal plane controls: ωz, vx, vy.
-PLANAR_TASK_ROWS = (2, 3, 4)
-
-
-def elbow_posture_sign(posture: str) -> float:
-    if posture not in ELBOW_POSTURE_SIGNS:
-        raise ValueError(f"posture must be one of {list(ELBOW_POSTURE_SIGNS)}, got {posture!r}")
-    return ELBOW_POSTURE_SIGNS[posture]
-
+from drake_singular.systems.controller import effort_limits_of
+from drake_singular.systems.disturbances import StateNoise
+from drake_singular.systems.trajectory import PoseTrajectorySource, smooth_pose_trajectory
 
 # -- robots ------------------------------------------------------------------------------
 
@@ -148,99 +131,7 @@ def build_trajectory(scenario: Scenario, control_plant, q0) -> PiecewisePose:
     return smooth_pose_trajectory(times, poses)
 
 
-def min_jerk(tau: float) -> float:
-    """Minimum-jerk time scaling: 0 → 1 with zero velocity and acceleration at both ends."""
-    return tau**3 * (10.0 - 15.0 * tau + 6.0 * tau**2)
-
-
-def smooth_pose_trajectory(times, poses, knot_period: float = 0.025) -> PiecewisePose:
-    """A PiecewisePose through ``poses`` at ``times``, at rest at every pose.
-
-    Each segment follows a straight line in position and a slerp in orientation,
-    timed by :func:`min_jerk`, sampled every ``knot_period`` s and interpolated by
-    Drake's cubic spline — so the desired acceleration starts and ends near zero
-    instead of stepping at the ends of a single cubic.
-    """
-    from pydrake.common.eigen_geometry import Quaternion
-
-    ts, Xs = [times[0]], [poses[0]]
-    for (t0, X0), (t1, X1) in zip(
-        zip(times[:-1], poses[:-1], strict=True),
-        zip(times[1:], poses[1:], strict=True),
-        strict=True,
-    ):
-        m = max(2, int(math.ceil((t1 - t0) / knot_period)))
-        q0, q1 = X0.rotation().ToQuaternion(), X1.rotation().ToQuaternion()
-        for j in range(1, m + 1):
-            s = min_jerk(j / m)
-            p = (1 - s) * X0.translation() + s * X1.translation()
-            q = q0.slerp(s, q1)
-            ts.append(t0 + (t1 - t0) * j / m)
-            Xs.append(RigidTransform(RotationMatrix(Quaternion(q.wxyz())), p))
-    return PiecewisePose.MakeCubicLinearWithEndLinearVelocity(ts, Xs, np.zeros(3), np.zeros(3))
-
-
 # -- systems used by scenarios ---------------------------------------------------------
-
-
-class StateNoise(LeafSystem):
-    """Adds zero-mean Gaussian noise to [q; v] (σ_q rad, σ_v rad/s), reproducibly.
-
-    The noise of step k is drawn from a generator seeded by (seed, k), so a run is
-    the same whatever evaluates the port and however often.
-    """
-
-    def __init__(self, nq, nv, sigma_q, sigma_v, time_step, seed=0):
-        super().__init__()
-        self._sigma = np.r_[np.full(nq, sigma_q), np.full(nv, sigma_v)]
-        self._dt = time_step
-        self._seed = int(seed)
-        self.DeclareVectorInputPort("state", nq + nv)
-        self.DeclareVectorOutputPort("noisy_state", nq + nv, self._calc)
-
-    def _calc(self, context, out):
-        k = int(round(context.get_time() / self._dt))
-        rng = np.random.default_rng([self._seed, k])
-        x = self.get_input_port(0).Eval(context)
-        out.SetFromVector(x + self._sigma * rng.standard_normal(x.shape[0]))
-
-
-# -- controllers -----------------------------------------------------------------------
-
-
-def make_singularity_controller(
-    control_plant, frame, scenario: Scenario, effort_limits, **controller_kwargs
-):
-    """The SingularityController a scenario asks for (the ``singularity`` kind).
-
-    The PUMA uses its analytic model with the scenario's ε and elbow posture; the
-    planar 3R arm the generic model on its planar task rows (ωz, vx, vy).
-    ``controller_kwargs`` go to SingularityController (e.g. ``on_invalid_input``).
-    """
-    model = None
-    postures = {}
-    task_rows = None
-    if scenario.robot == "puma560":
-        model = Puma560Singularities(control_plant, epsilons=scenario.epsilons or None)
-        postures = {"elbow": elbow_posture_sign(scenario.posture)}
-    else:
-        task_rows = PLANAR_TASK_ROWS
-    return SingularityController(
-        control_plant,
-        frame,
-        singularities=model,
-        gains=scenario.gains,
-        postures=postures,
-        control_period=scenario.time_step,
-        effort_limits=effort_limits,
-        task_rows=task_rows,
-        **controller_kwargs,
-    )
-
-
-#: Controller kind → factory(control_plant, frame_E, scenario, effort_limits) -> LeafSystem
-#: with the ports of SingularityController.
-CONTROLLERS = {"singularity": make_singularity_controller, **BASELINES}
 
 
 # -- running -----------------------------------------------------------------------------

@@ -11,7 +11,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import Frame
-from pydrake.systems.framework import BasicVector, LeafSystem, ValueProducer
+from pydrake.systems.framework import LeafSystem, ValueProducer
 
 from drake_singular.laws.chang_khatib import (
     ControllerGains,
@@ -21,6 +21,7 @@ from drake_singular.laws.chang_khatib import (
 )
 from drake_singular.opspace import check_operational_point, eval_opspace_terms
 from drake_singular.singularities import Puma560Singularities, SingularityModel
+from drake_singular.systems.trajectory import PoseTrajectorySource
 
 _INVALID_INPUT_MODES = ("raise", "hold")
 _EYE3 = np.eye(3)
@@ -415,62 +416,6 @@ class SingularityController(LeafSystem):
             if s.type == 2:
                 held[i] = s.axis
         return held
-
-
-class PoseTrajectorySource(LeafSystem):
-    """Outputs the pose, twist and spatial acceleration of a PiecewisePose.
-
-    .. pydrake_system::
-
-        name: PoseTrajectorySource
-        output_ports:
-        - X_WE
-        - V_WE
-        - A_WE
-
-    ``X_WE`` is an abstract RigidTransform; ``V_WE`` = ``[ω; v]`` (rad/s, m/s) and
-    ``A_WE`` = ``[α; a]`` (rad/s², m/s²), in the trajectory's frame (W). Before the
-    start and after the end time the pose is held and V, A are zero.
-    """
-
-    def __init__(self, trajectory):
-        super().__init__()
-        from pydrake.trajectories import PiecewisePose
-
-        if not isinstance(trajectory, PiecewisePose):
-            raise ValueError(f"trajectory must be a PiecewisePose, got {type(trajectory).__name__}")
-        self._traj = trajectory
-        self._t0, self._t1 = trajectory.start_time(), trajectory.end_time()
-        self.DeclareAbstractOutputPort(
-            "X_WE",
-            lambda: AbstractValue.Make(RigidTransform()),
-            self._calc_X,
-            prerequisites_of_calc={self.time_ticket()},
-        )
-        self.DeclareVectorOutputPort(
-            "V_WE", 6, self._calc_V, prerequisites_of_calc={self.time_ticket()}
-        )
-        self.DeclareVectorOutputPort(
-            "A_WE", 6, self._calc_A, prerequisites_of_calc={self.time_ticket()}
-        )
-
-    def trajectory(self):
-        return self._traj
-
-    def _inside(self, t):
-        return self._t0 <= t <= self._t1
-
-    def _calc_X(self, context, value):
-        t = min(max(context.get_time(), self._t0), self._t1)
-        value.set_value(self._traj.GetPose(t))
-
-    def _calc_V(self, context, out: BasicVector):
-        t = context.get_time()
-        out.SetFromVector(self._traj.GetVelocity(t) if self._inside(t) else np.zeros(6))
-
-    def _calc_A(self, context, out: BasicVector):
-        t = context.get_time()
-        out.SetFromVector(self._traj.GetAcceleration(t) if self._inside(t) else np.zeros(6))
 
 
 def add_singularity_controller(

@@ -290,7 +290,7 @@ def _check_range(bad, key, values, lo, hi, *, open_hi=False):
 
 def known_controllers() -> list:
     """Sorted controller kinds of ``scenarios.run.CONTROLLERS``."""
-    from drake_singular.scenarios.run import CONTROLLERS
+    from drake_singular.scenarios.controllers import CONTROLLERS
 
     return sorted(CONTROLLERS)
 
