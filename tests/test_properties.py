@@ -57,9 +57,9 @@ def held_direction():
 
 def snapped(probe, q_raw, names):
     q = snap_exactly(probe.plant, np.asarray(q_raw, float), names)
-    measures = probe.controller.singularity_model().factors(q)["measure"]
+    factors = probe.controller.singularity_model().factors(q)
     for name in names:  # exactly singular (to rounding)
-        assert abs(measures[name]) < 1e-12, (name, measures[name])
+        assert abs(factors.measure_of(name)) < 1e-12, (name, factors.measure_of(name))
     return q
 
 

@@ -207,8 +207,8 @@ def test_det_equals_product_of_factors_at_2000_configurations(puma):
         q = rng.uniform(-np.pi, np.pi, 6)
         J = puma.J(q)
         det = np.linalg.det(np.vstack([J[3:], J[:3]]))  # toolbox order [v; ω]
-        f = m.factors(q)["measure"]
-        prod = m.a2 * f["elbow"] * f["overhead"] * f["wrist"]
+        s_e, s_o, s_w = m.factors(q).measure
+        prod = m.a2 * s_e * s_o * s_w
         worst = max(worst, abs(det - prod) / abs(prod))
     assert worst <= 1e-9, f"worst relative error {worst:.2e}"
     # Drake's row order [ω; v] is an odd permutation (three row swaps): −det
@@ -246,9 +246,9 @@ def test_folded_elbow_is_always_near_the_overhead_lock(puma):
     m = puma.model
     q3f = math.atan2(-m.d4, m.a3) + math.pi
     for q2 in np.linspace(-np.pi, np.pi, 37):
-        f = m.factors(np.array([0.0, q2, q3f, 0.0, 0.5, 0.0]))["measure"]
-        assert abs(f["elbow"]) < 1e-15
-        assert abs(f["overhead"]) <= abs(m.l3 - m.a2) + 1e-15 < 5e-4
+        f = m.factors(np.array([0.0, q2, q3f, 0.0, 0.5, 0.0]))
+        assert abs(f.measure_of("elbow")) < 1e-15
+        assert abs(f.measure_of("overhead")) <= abs(m.l3 - m.a2) + 1e-15 < 5e-4
 
 
 @pytest.mark.parametrize("name", RANK_HOLDS)
@@ -404,13 +404,13 @@ def test_reduced_jacobian_full_row_rank_and_dynamically_consistent(puma, configs
     A = puma.plant.CalcMassMatrix(puma.set(q))
     S = puma.model.analyze(puma.plant, puma.ctx, np.zeros(6))
     red = reduced_opspace(J, A, S)
-    J_r = red["J_r"]
+    J_r = red.J_r
     assert J_r.shape == (6 - len(locks), 6)
     assert rank(J_r)[0] == J_r.shape[0]
     rng = np.random.default_rng(SEED)
     for _ in range(5):
         G0 = rng.normal(size=6) * 10
-        acc = J_r @ np.linalg.solve(A, red["N_rT"] @ G0)
+        acc = J_r @ np.linalg.solve(A, red.N_rT @ G0)
         scale = np.linalg.norm(J_r @ np.linalg.inv(A), 2) * np.linalg.norm(G0)
         assert np.linalg.norm(acc) <= 1e-9 * scale
 

@@ -162,7 +162,7 @@ def test_starts_and_motions_are_placed_relative_to_the_singularity(tmp_path):
         p, name = c.params, c.params["singularity"]
         q = snap_to_singularities(plant, c.scenario.q0, c.scenario.snap_to)
         np.testing.assert_allclose(q, p["q_start"], atol=1e-12)
-        s = model.factors(q)["measure"][name]
+        s = model.factors(q).measure_of(name)
         if p["start_exact"]:
             assert c.scenario.snap_to == [name] and abs(s) < 1e-12
         else:

@@ -48,27 +48,12 @@ def operational_frame(plant: MultibodyPlant, robot: str):
 
 
 def snap_to_singularities(plant, q0, names) -> np.ndarray:
-    """Moves q0 to the nearest configuration where the named PUMA measures are 0."""
+    """Moves q0 to the nearest configuration where the named PUMA measures are 0
+    (:meth:`~drake_singular.singularities.Puma560Singularities.snap_to`)."""
     q = np.array(q0, dtype=float)
     if not names:
         return q
-    model = Puma560Singularities(plant)
-    for name in names:
-        if name not in model.names:
-            raise ValueError(f"snap_to: unknown singularity {name!r}; known: {model.names}")
-        if name == "elbow":
-            root = math.atan2(-model.d4, model.a3)
-            q[2] = min((root + k * math.pi for k in range(-2, 3)), key=lambda r: abs(r - q[2]))
-        elif name == "wrist":
-            q[4] = math.pi * round(q[4] / math.pi)
-        elif name == "overhead":
-            for _ in range(50):  # Newton on q2 for s_o(q2, q3) = 0
-                f = model.factors(q)
-                step = f["measure"]["overhead"] / f["gradient"]["overhead"][1]
-                q[1] -= step
-                if abs(step) < 1e-15:
-                    break
-    return q
+    return Puma560Singularities(plant).snap_to(q, names)
 
 
 # -- trajectories -----------------------------------------------------------------------

@@ -97,7 +97,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import Frame, JacobianWrtVariable, RevoluteJoint
 
 from drake_singular.opspace import check_operational_point
-from drake_singular.singularities import (
+from drake_singular.singularities.base import (
     ROTATIONAL,
     TRANSLATIONAL,
     Singularity,
