@@ -464,11 +464,11 @@ def test_generic_type_numbers_match_the_kinematic_identities(puma, configs):
         m = puma.model
         if name == "elbow":
             R = np.linalg.norm(puma.X(q).translation() - np.array([0, 0, 0.6718]))
-            assert tc["c2"] == pytest.approx(m.a2 * m.l3 * n[2] ** 2 / R, rel=1e-5)
-            assert tc["c2_dimensionless"] > 2 * tc["turn"] and tc["type"] == 1
+            assert tc.c2 == pytest.approx(m.a2 * m.l3 * n[2] ** 2 / R, rel=1e-5)
+            assert tc.c2_dimensionless > 2 * tc.turn and tc.type == 1
         else:
-            assert tc["c2"] == pytest.approx(m.d3 * n[0] ** 2, rel=1e-5)
-            assert tc["turn"] > 5 * tc["c2_dimensionless"] and tc["type"] == 2
+            assert tc.c2 == pytest.approx(m.d3 * n[0] ** 2, rel=1e-5)
+            assert tc.turn > 5 * tc.c2_dimensionless and tc.type == 2
 
 
 def test_generic_hold_space_is_the_wrist_at_exact_translational_locks(puma, configs):
@@ -549,9 +549,9 @@ def test_generic_3r_rotational_type1_second_order_coefficient(arm3r):
     phi = [held(t).sum() for t in (-h, 0.0, h)]  # tip angle = q1 + q2 + q3
     c2 = (phi[0] + phi[2] - 2 * phi[1]) / h**2
     assert abs(phi[2] - phi[0]) / (2 * h) <= 1e-6
-    assert abs(c2) == pytest.approx(tc["c2"], rel=1e-4)
+    assert abs(c2) == pytest.approx(tc.c2, rel=1e-4)
     assert abs(c2) > 0.5  # 0.70 rad/rad²
-    assert tc["turn"] == 0.0 and tc["type"] == 1
+    assert tc.turn == 0.0 and tc.type == 1
 
 
 def test_generic_3r_fully_stretched_radial_singularity(arm3r):

@@ -83,6 +83,7 @@ class Puma560Singularities(SingularityModel):
 
     names = PUMA560_SINGULARITIES
     DEFAULT_EPSILONS = {"elbow": 0.04, "overhead": 0.04, "wrist": 0.10}
+    _plant: MultibodyPlant
 
     def __init__(self, plant: MultibodyPlant, *, epsilons: dict[str, float] | None = None):
         from drake_singular.robots.models import PUMA560_JOINT_NAMES, is_puma560
@@ -363,14 +364,14 @@ class Puma560Singularities(SingularityModel):
         if name not in self.names:
             raise UnknownNameError("singularity", name, self.names, where=where)
         i = self.names.index(name)
-        q = np.array(q, float)
+        x = np.array(q, float)
         for _ in range(_NEWTON_STEPS):
-            f = self.factors(q)
+            f = self.factors(x)
             r = f.measure[i] - target
             if abs(r) < 1e-13:
-                return q
+                return x
             g = f.gradient[i]
-            q = q - r * g / float(g @ g)
+            x = x - r * g / float(g @ g)
         prefix = f"{where}: " if where else ""
         raise ConfigurationError(
             f"{prefix}cannot move the start to s_{name} = {target:.6g} "

@@ -1,0 +1,250 @@
+"""The block SVD geometry behind the numeric model (:mod:`.numeric`).
+
+Plain functions on stacks of task Jacobians (K configurations × m task rows × n joints,
+rows in m/s or rad/s per rad/s): the block SVDs, the hold space at an exact
+translational singularity, the continuation of a singular vector over the stack, and
+the numbers of the Type test. The rules are stated in ``numeric``'s docstring.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+
+from drake_singular.singularities.base import TRANSLATIONAL, Kind
+
+#: Relative tolerance for rank(J) and for J_r's rank (σ > RANK_RTOL · σ_max).
+RANK_RTOL = 1e-9
+#: A singular value below DEGENERATE_RTOL · σ_max of its block is treated as exactly 0.
+DEGENERATE_RTOL = 1e-8
+
+
+@dataclass(frozen=True)
+class Block:
+    """SVD data of one block (translational or rotational) at the K configurations."""
+
+    U: np.ndarray  # K × m_b × m_b left singular vectors (block-row coordinates)
+    S: np.ndarray  # K × r singular values, descending (r = structural rank)
+    A: np.ndarray  # K × m_b × n: the block on its motions (J_v, or J_ω P_v)
+    degenerate: np.ndarray  # K: number of singular values treated as exactly 0
+    ambiguous: np.ndarray | None = None  # K: hold-space limit depends on the approach
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """One reported singular direction at q, before its Type is decided."""
+
+    kind: Kind
+    name: str  # trans0, …, rot0, …
+    u: np.ndarray  # unit vector in block coordinates
+    axis: np.ndarray  # its 3-D axis in W
+    sigma: float  # the measure σ (m, or dimensionless)
+    grad: np.ndarray  # ∂σ/∂q (n), σ continued through zero
+    du: np.ndarray  # ∂axis/∂q (3 × n)
+    bias: float  # vᵀ∇²σ v (m/s² or 1/s²)
+    B: np.ndarray  # 6 × m_b: block coordinates → [ω; v]
+
+
+class TypeNumbers(NamedTuple):
+    """The Type test's numbers of one candidate (see ``numeric``)."""
+
+    turn: float  # rad of the direction per rad of unit null motion
+    c2: float  # m/rad² (translational) or rad/rad² (rotational)
+    turn_axis: np.ndarray | None  # unit axis (W) the null motion turns the direction about
+    reach_sign: float  # sign of the second-order displacement along u, 0 if none
+
+
+def cross_columns(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """a × b along axis 0 (np.cross costs ~10 µs per call in this loop)."""
+    return np.array(
+        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    )
+
+
+def block_svds(
+    J: np.ndarray,
+    dJ: np.ndarray | None,
+    trans: list[int],
+    rot: list[int],
+    r_t: int,
+    r_r: int,
+) -> tuple[Block | None, Block | None]:
+    """(translational, rotational) block SVDs over the stack J (K × m × n).
+
+    ``trans``/``rot``: positions of the translational/rotational rows in the task
+    rows; ``r_t``/``r_r``: the blocks' generic ranks; ``dJ`` (n × m × n): ∂J/∂q_j at
+    q, for the hold space at an exact translational singularity.
+    """
+    K, n = J.shape[0], J.shape[2]
+    trans_blk = rot_blk = None
+    Z = np.broadcast_to(np.eye(n), (K, n, n))
+    if trans:
+        Jv = J[:, trans, :]
+        U, S, Vt = np.linalg.svd(Jv)
+        Z = np.transpose(Vt[:, r_t:, :], (0, 2, 1)).copy()  # hold space, K × n × (n − r_t)
+        rank = np.sum(S > DEGENERATE_RTOL * np.maximum(S[:, :1], 1e-300), axis=1)
+        deg = r_t - rank
+        ambiguous = np.zeros(K, dtype=bool)
+        for k in np.flatnonzero(deg):
+            if dJ is not None:
+                Z[k], ambiguous[k] = hold_space_limit(
+                    U[k], Vt[k], int(rank[k]), int(deg[k]), dJ[:, trans, :], r_t
+                )
+        trans_blk = Block(U=U, S=S, A=Jv, degenerate=deg, ambiguous=ambiguous)
+    if rot:
+        MZ = J[:, rot, :] @ Z  # K × m_r × (n − r_t)
+        U, S, _ = np.linalg.svd(MZ)
+        S = S[:, :r_r]
+        deg = r_r - np.sum(S > DEGENERATE_RTOL * np.maximum(S[:, :1], 1e-300), axis=1)
+        rot_blk = Block(U=U, S=S, A=MZ @ np.transpose(Z, (0, 2, 1)), degenerate=deg)
+    return trans_blk, rot_blk
+
+
+def hold_space_limit(
+    U: np.ndarray, Vt: np.ndarray, rank: int, deg: int, dJv: np.ndarray, r_t: int
+) -> tuple[np.ndarray, bool]:
+    """Hold space at an exact translational singularity: the enlarged null space of
+    J_v minus the ``deg`` directions on which the singular rows start to act at first
+    order (∂J_v/∂q_j, j = 1…n, from ``dJv`` (n × m_t × n)). Also returns whether the
+    limit depends on the direction of approach."""
+    U0 = U[:, rank:r_t]  # m_t × deg
+    N = Vt[rank:].T  # n × (n − rank)
+    G = np.einsum("ad,jan,nk->jdk", U0, dJv, N).reshape(-1, N.shape[1])
+    _, Sg, Yt = np.linalg.svd(G)
+    # ambiguous: more than ``deg`` directions of the null space are acted on, so the
+    # limit depends on the direction of approach (3R arm fully stretched)
+    ambiguous = len(Sg) > deg and Sg[deg] > 1e-6 * max(Sg[0], 1e-300)
+    return N @ Yt[deg:].T, bool(ambiguous)
+
+
+def oriented_base_vectors(
+    kind: Kind,
+    blk: Block,
+    k: int,
+    T: np.ndarray,
+    outward: np.ndarray,
+    pairs: tuple[np.ndarray, np.ndarray],
+) -> list[np.ndarray]:
+    """The k smallest left singular vectors of a block at q (stack index 0), with the
+    sign convention and the outward-first basis inside an exactly degenerate cluster.
+
+    ``T`` (3 × m_b): block coordinates → the 3-D axis; ``outward``: p_Ep − o (m), the
+    translational reference; ``pairs``: the column pairs tried for the rotational one.
+    """
+    U, r, deg = blk.U[0], blk.S.shape[1], int(blk.degenerate[0])
+    cols = [U[:, r - 1 - i].copy() for i in range(k)]
+    if kind == TRANSLATIONAL:
+        ref = T.T @ outward  # outward, in block coordinates
+        scale = max(float(np.linalg.norm(ref)), 1e-300)
+        if deg > 1:
+            C = U[:, r - deg : r]  # the exactly singular cluster
+            pr = C @ (C.T @ ref)
+            if np.linalg.norm(pr) > 1e-9 * scale:
+                Qc, _ = np.linalg.qr(np.column_stack([pr, C]))
+                for i in range(min(k, deg)):
+                    cols[i] = Qc[:, i]
+    else:
+        ref, scale = _rotational_reference(blk, T, pairs), 1.0
+    out = []
+    for u in cols:
+        s = float(u @ ref) if ref is not None else 0.0
+        if abs(s) <= 1e-9 * scale:
+            s = u[np.argmax(np.abs(u))]
+        out.append(u if s >= 0 else -u)
+    return out
+
+
+def _rotational_reference(
+    blk: Block, T: np.ndarray, pairs: tuple[np.ndarray, np.ndarray]
+) -> np.ndarray | None:
+    """m_a × m_b (block coordinates) for the first column pair of J_ω P_v whose cross
+    product is at least half the largest, or None if every pair is parallel."""
+    M3 = T @ blk.A[0]
+    a, b = pairs
+    crosses = cross_columns(M3[:, a], M3[:, b]).T
+    norms = np.linalg.norm(crosses, axis=1) if len(a) else np.zeros(0)
+    if len(norms) and norms.max() > 1e-9:
+        return T.T @ crosses[int(np.argmax(norms >= 0.5 * norms.max()))]
+    return None
+
+
+def continue_vector(
+    blk: Block, u0: np.ndarray, cluster: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Over the stack: the left singular vector continuing ``u0`` (sign-aligned,
+    K × m_b), its σ = ‖uᵀA‖ (K) and the right vector Aᵀu/σ (K × n)."""
+    r = blk.S.shape[1]
+    if cluster > 1:
+        C = blk.U[:, :, r - cluster : r]
+        u = np.einsum("kmc,kc->km", C, np.einsum("kmc,m->kc", C, u0))
+        u /= np.maximum(np.linalg.norm(u, axis=1, keepdims=True), 1e-300)
+    else:
+        C = blk.U[:, :, :r]
+        cos = np.einsum("kmr,m->kr", C, u0)
+        idx = np.argmax(np.abs(cos), axis=1)
+        ks = np.arange(len(idx))
+        u = C[ks, :, idx] * np.where(cos[ks, idx] < 0, -1.0, 1.0)[:, None]
+    g = np.einsum("kmn,km->kn", blk.A, u)
+    sigma = np.linalg.norm(g, axis=1)
+    w = g / np.where(sigma > 0, sigma, 1.0)[:, None]
+    return u, sigma, w
+
+
+def reduced_null_space(
+    J: np.ndarray, dJ: np.ndarray, D: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(N, (P J)⁺, H) for the task directions D (m × d, task-row coordinates) deleted.
+
+    J_r's row space = that of P J, P the projector onto the task directions ⟂ the
+    deleted ones (block-wise, as the singular frame), so (Eᵀ J)⁺ Eᵀ = (P J)⁺. N: the
+    structural null space of J_r; H[m] = Nᵀ (∂J[m]/∂q) N.
+    """
+    Qd = D / np.linalg.norm(D) if D.shape[1] == 1 else np.linalg.qr(D)[0]
+    P = np.eye(J.shape[0]) - Qd @ Qd.T
+    PJ = P @ J
+    r = J.shape[0] - D.shape[1]
+    Ur, Sr, Vt = np.linalg.svd(PJ)
+    N = Vt[r:].T  # structural null space of J_r (J_r has full row rank)
+    inv = np.where(Sr[:r] > RANK_RTOL * max(Sr[0], 1e-300), 1.0 / np.maximum(Sr[:r], 1e-300), 0.0)
+    PJ_pinv = (Vt[:r].T * inv) @ Ur[:, :r].T
+    H = np.einsum("ja,jmk,kb->mab", N, dJ, N)
+    return N, PJ_pinv, H
+
+
+def type_numbers(
+    J: np.ndarray,
+    cand: Candidate,
+    u_t: np.ndarray,
+    reduced: tuple[np.ndarray, np.ndarray, np.ndarray],
+) -> TypeNumbers:
+    """turn, c2, the turn axis and the reach sign of ``cand`` (u_t: its direction in
+    task-row coordinates; ``reduced``: :func:`reduced_null_space` of it and the other
+    active directions)."""
+    N, PJ_pinv, H = reduced
+    if N.shape[1] == 0:
+        return TypeNumbers(0.0, 0.0, None, 0.0)
+    DN = cand.du @ N
+    if DN.shape[1] == 1:
+        turn, Ydt = float(np.linalg.norm(DN)), np.ones((1, 1))
+    else:
+        _, Sd, Ydt = np.linalg.svd(DN)
+        turn = float(Sd[0])
+    # second derivative of the u-coordinate along curves q(t) that hold J_r's
+    # coordinates: x'' = (I − J J_r⁺ Eᵀ) T(n, n), T(a, b) = Σ_j a_j (∂J/∂q_j) b
+    rho = u_t - (u_t @ J) @ PJ_pinv
+    Hu = np.tensordot(rho, H, axes=1)
+    if Hu.shape == (1, 1):
+        c2 = abs(float(Hu[0, 0]))
+        reach_sign = float(np.sign(Hu[0, 0]))
+    else:
+        w = np.linalg.eigvalsh(0.5 * (Hu + Hu.T))
+        c2 = float(np.max(np.abs(w)))
+        reach_sign = float(np.sign(w[np.argmax(np.abs(w))]))
+    axis_turn = None
+    if turn > 0:
+        a = cross_columns(cand.axis, DN @ Ydt[0])
+        if np.linalg.norm(a) > 0:
+            axis_turn = a / np.linalg.norm(a)
+    return TypeNumbers(turn, c2, axis_turn, reach_sign)
