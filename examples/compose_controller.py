@@ -31,7 +31,7 @@ q0 = np.array([0.0, 0.4, -1.2, 0.0, 0.6, 0.0])
 context = control_plant.CreateDefaultContext()
 control_plant.SetPositions(context, q0)
 X0 = control_plant.CalcRelativeTransform(context, control_plant.world_frame(), wrist)
-shoulder = np.array([0.0, 0.0, 0.6718])  # origin of DH frame 1
+shoulder = ds.Puma560Singularities(control_plant).shoulder_point  # origin of DH frame 1 (m)
 outward = (X0.translation() - shoulder) / np.linalg.norm(X0.translation() - shoulder)
 X1 = RigidTransform(X0.rotation(), X0.translation() + 0.12 * outward)
 trajectory = PiecewisePose.MakeCubicLinearWithEndLinearVelocity(
