@@ -16,22 +16,16 @@ a well-conditioned mass matrix). They raise ``numpy.linalg.LinAlgError`` when
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import Frame, JacobianWrtVariable
 from pydrake.systems.framework import Context
 
-
-def _cholesky(A: np.ndarray) -> np.ndarray:
-    return np.linalg.cholesky(A)
-
-
-def _solve_spd(L: np.ndarray, B: np.ndarray) -> np.ndarray:
-    """Solves (L Lᵀ) X = B given the lower Cholesky factor L."""
-    y = np.linalg.solve(L, B)
-    return np.linalg.solve(L.T, y)
+from drake_singular.errors import ConfigurationError
 
 
 def spd_inverse(M: np.ndarray) -> np.ndarray:
@@ -117,11 +111,23 @@ def pinv_null_space_projector(J: np.ndarray) -> np.ndarray:
     return np.eye(J.shape[1]) - J.T @ Jplus.T
 
 
-def check_operational_point(plant: MultibodyPlant, frame_E, p_EoEp_E) -> np.ndarray:
+def check_plant(plant: object) -> MultibodyPlant:
+    """``plant`` if it is a finalized MultibodyPlant; raises ConfigurationError otherwise."""
+    if not isinstance(plant, MultibodyPlant):
+        raise ConfigurationError(f"plant must be a MultibodyPlant, got {type(plant).__name__}")
+    if not plant.is_finalized():
+        raise ConfigurationError("plant must be finalized (call plant.Finalize()) before use")
+    return plant
+
+
+def check_operational_point(
+    plant: MultibodyPlant, frame_E: object, p_EoEp_E: Sequence[float] | np.ndarray
+) -> np.ndarray:
     """Validates that ``frame_E`` is a frame of ``plant`` and ``p_EoEp_E`` 3 finite numbers
-    (m); returns the point as an array. Raises ValueError naming the bad value."""
+    (m); returns the point as an array. Raises ConfigurationError (a ValueError) naming
+    the bad value."""
     if not isinstance(frame_E, Frame):
-        raise ValueError(f"frame_E must be a Frame, got {type(frame_E).__name__}")
+        raise ConfigurationError(f"frame_E must be a Frame, got {type(frame_E).__name__}")
     try:
         same = plant.get_frame(frame_E.index()) is frame_E or (
             plant.get_frame(frame_E.index()).name() == frame_E.name()
@@ -130,10 +136,10 @@ def check_operational_point(plant: MultibodyPlant, frame_E, p_EoEp_E) -> np.ndar
     except Exception:
         same = False
     if not same:
-        raise ValueError(f"frame_E {frame_E.name()!r} is not a frame of this plant")
+        raise ConfigurationError(f"frame_E {frame_E.name()!r} is not a frame of this plant")
     p = np.asarray(p_EoEp_E, dtype=float)
     if p.shape != (3,) or not np.all(np.isfinite(p)):
-        raise ValueError(f"p_EoEp_E must be 3 finite numbers, got {p_EoEp_E!r}")
+        raise ConfigurationError(f"p_EoEp_E must be 3 finite numbers, got {p_EoEp_E!r}")
     return p
 
 
@@ -156,7 +162,7 @@ class OpSpaceTerms:
     g: np.ndarray
     J: np.ndarray
     Jdotv: np.ndarray
-    X_WE: object
+    X_WE: Any
     V_WE: np.ndarray
 
 
@@ -164,7 +170,7 @@ def eval_opspace_terms(
     plant: MultibodyPlant,
     context: Context,
     frame_E: Frame,
-    p_EoEp_E=(0.0, 0.0, 0.0),
+    p_EoEp_E: Sequence[float] | np.ndarray = (0.0, 0.0, 0.0),
 ) -> OpSpaceTerms:
     """Evaluates A, b, g, J, J̇v and the pose and twist of point Ep of ``frame_E``.
 
@@ -188,26 +194,48 @@ def eval_opspace_terms(
     return OpSpaceTerms(A=A, b=b, g=g, J=J, Jdotv=Jdotv, X_WE=X_WE, V_WE=V_WE)
 
 
-def _inverse_or_pinv(M: np.ndarray, rcond: float) -> np.ndarray:
-    """Inverse of a symmetric positive semi-definite M; eigenvalues below
-    ``rcond``·max(eig, 1) are dropped (a task direction the null space cannot reach)."""
-    return _inverse_or_pinv_exact(M, rcond)[0]
+def psd_pinv(
+    M: np.ndarray,
+    *,
+    rtol: float = 0.0,
+    scale_floor: float = 0.0,
+    atol: float | None = None,
+    keep_equal: bool = False,
+) -> tuple[np.ndarray, int]:
+    """(M⁺, number of eigenvalues dropped): the pseudo-inverse Σ vᵢvᵢᵀ/wᵢ of a symmetric
+    positive semi-definite M over its eigenvalues wᵢ above a cut-off (at or above it
+    if ``keep_equal``): ``rtol·max(w_max, scale_floor)`` when ``rtol`` is not 0, raised
+    to ``atol`` if given; else ``atol`` (default 0).
+
+    The one eigen-decomposition pseudo-inverse of the package: the prioritized
+    hierarchy (relative cut-off with a scale floor of 1), numpy's ``pinv`` rule
+    (``rtol`` relative to w_max) and truncation (``atol`` = σ_t²). M is used as given
+    (callers symmetrize); units of M⁺ are the inverse of M's.
+    """
+    w, V = np.linalg.eigh(M)
+    cutoff = 0.0 if atol is None else atol
+    if rtol:
+        rel = rtol * max(float(w[-1]) if w.size else 0.0, scale_floor)
+        cutoff = rel if atol is None else max(atol, rel)
+    keep = w >= cutoff if keep_equal else w > cutoff
+    Vk = V[:, keep]
+    return (Vk / w[keep]) @ Vk.T, int(w.size - np.count_nonzero(keep))
 
 
-def _inverse_or_pinv_exact(M: np.ndarray, rcond: float) -> tuple[np.ndarray, bool]:
-    """(:func:`_inverse_or_pinv` of M, whether it is the exact inverse by Cholesky)."""
+def inverse_or_pinv(M: np.ndarray, rcond: float) -> tuple[np.ndarray, bool]:
+    """(M⁻¹ or M⁺, whether it is the exact inverse by Cholesky) of a symmetric PSD M.
+
+    ``rcond`` ≤ 0: the Cholesky inverse, if M is positive definite. Otherwise (or if
+    Cholesky fails) eigenvalues below ``rcond``·max(w_max, 1) are dropped — a task
+    direction the null space cannot reach (:func:`psd_pinv`).
+    """
     M = 0.5 * (M + M.T)
     if rcond <= 0:
         try:
             return spd_inverse(M), True
         except np.linalg.LinAlgError:
             pass
-    w, V = np.linalg.eigh(M)
-    keep = w > rcond * max(float(w[-1]) if w.size else 0.0, 1.0)
-    if not np.any(keep):
-        return np.zeros_like(M), False
-    Vk = V[:, keep]
-    return (Vk / w[keep]) @ Vk.T, False
+    return psd_pinv(M, rtol=rcond, scale_floor=1.0)[0], False
 
 
 @dataclass
@@ -229,7 +257,7 @@ class Task:
 
 
 def prioritized_torques(
-    A: np.ndarray, b: np.ndarray, tasks: "list[Task]", *, Ainv: np.ndarray | None = None
+    A: np.ndarray, b: np.ndarray, tasks: list[Task], *, Ainv: np.ndarray | None = None
 ) -> np.ndarray:
     """Torques (gravity excluded) that realize ``tasks`` in strict priority order.
 
@@ -259,7 +287,7 @@ def prioritized_torques(
         JNt = task.J.T if NT is None else NT @ task.J.T  # Nₚᵀ Jₖᵀ (n×m)
         Ainv_JNt = Ainv @ JNt
         M = task.J @ Ainv_JNt
-        Lam, exact = _inverse_or_pinv_exact(M, task.rcond)
+        Lam, exact = inverse_or_pinv(M, task.rcond)
         f = Lam @ (task.xdd - task.Jdotv - task.J @ vdot)
         tau += JNt @ f
         if level == last or (exact and m == n):

@@ -1,10 +1,9 @@
-"""The singularity controller LeafSystem, a pose trajectory source, and a builder helper."""
+"""The controller LeafSystem (one system for every torque law) and a builder helper."""
 
 from __future__ import annotations
 
-import math
-import numbers
-from dataclasses import fields
+from collections.abc import Callable, Sequence
+from typing import Any
 
 import numpy as np
 from pydrake.common.value import AbstractValue
@@ -13,42 +12,70 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import Frame
 from pydrake.systems.framework import LeafSystem, ValueProducer
 
-from drake_singular.laws.chang_khatib import (
-    ControllerGains,
-    StrategyConfig,
-    blend_weight,
-    singularity_torques,
+from drake_singular.errors import InputPortError
+from drake_singular.laws.base import DesiredMotion, TickResult, TorqueLaw
+from drake_singular.laws.chang_khatib import ControllerGains
+from drake_singular.opspace import eval_opspace_terms
+from drake_singular.singularities import SingularityModel
+from drake_singular.systems.arguments import (
+    LawArg,
+    build_law,
+    controller_setup,
+    effort_limits_of,
 )
-from drake_singular.opspace import check_operational_point, eval_opspace_terms
-from drake_singular.singularities import Puma560Singularities, SingularityModel
+from drake_singular.systems.ports import CONTROLLER_OUTPUTS, port_size
 from drake_singular.systems.trajectory import PoseTrajectorySource
 
-_INVALID_INPUT_MODES = ("raise", "hold")
+__all__ = [
+    "SingularityController",
+    "TickScratch",
+    "add_singularity_controller",
+    "effort_limits_of",
+    "PoseTrajectorySource",
+]
+
 _EYE3 = np.eye(3)
 _EYE3.setflags(write=False)
 
+#: Output port name → its value from the tick's result and the actuation matrix B (n×n_u).
+_OUTPUT_VALUES: dict[str, Callable[[TickResult, np.ndarray], Any]] = {
+    "actuation": lambda r, B: B.T @ r.tau,
+    "singularity_measures": lambda r, B: r.measures,
+    "singularity_active": lambda r, B: r.active,
+    "singular_directions": lambda r, B: r.directions.reshape(-1),
+    "task_error": lambda r, B: r.task_error,
+    "actuation_clipped": lambda r, B: B.T @ r.clipped,
+    "input_fault": lambda r, B: [1.0 if r.fault else 0.0],
+}
 
-class _TickHolder:
-    """Per-context scratch: the control plant's Context and the last tick's result."""
 
-    def __init__(self, plant_context):
+class TickScratch:
+    """Per-context scratch of a cache entry: the control plant's Context and the last
+    computed value (a TickResult, or the singularity list). Deep-copied with its
+    Context, so cloned system Contexts do not share it."""
+
+    def __init__(self, plant_context: Any):
         self.plant_context = plant_context
-        self.result = None
+        self.result: Any = None
 
-    def __deepcopy__(self, memo):
-        return _TickHolder(self.plant_context.Clone())
+    def __deepcopy__(self, memo: dict) -> TickScratch:
+        return TickScratch(self.plant_context.Clone())
 
 
-def effort_limits_of(plant: MultibodyPlant) -> np.ndarray:
-    """|τ| limits (N·m or N) in generalized-velocity order; inf where a joint has no actuator."""
-    B = plant.MakeActuationMatrix()  # nv × nu
-    lim_u = np.array(
-        [plant.get_joint_actuator(i).effort_limit() for i in plant.GetJointActuatorIndices()]
-    )
-    lim = np.full(plant.num_velocities(), np.inf)
-    for j in range(B.shape[1]):
-        lim[np.argmax(np.abs(B[:, j]))] = lim_u[j]
-    return lim
+def declare_controller_outputs(
+    system: LeafSystem, B: np.ndarray, k: int, result: Callable[[Any], TickResult], deps: set
+) -> None:
+    """Declares the outputs of :data:`~drake_singular.systems.ports.CONTROLLER_OUTPUTS`
+    on ``system``, each computed from ``result(context)`` (a TickResult)."""
+    n_u = B.shape[1]
+    for spec in CONTROLLER_OUTPUTS:
+        value = _OUTPUT_VALUES[spec.name]
+        system.DeclareVectorOutputPort(
+            spec.name,
+            port_size(spec, n_x=0, n_u=n_u, k=k),
+            lambda c, o, value=value: o.SetFromVector(value(result(c), B)),
+            prerequisites_of_calc=deps,
+        )
 
 
 class SingularityController(LeafSystem):
@@ -61,6 +88,9 @@ class SingularityController(LeafSystem):
     Type 1 (PUMA elbow) by sᵢ(q) as a task coordinate, Type 2 (wrist, overhead) by
     holding the singular direction or turning it orthogonal to a commanded motion.
     See :mod:`drake_singular.laws.chang_khatib` for the equations and the hand-over.
+    With another ``law`` (a :class:`~drake_singular.laws.base.TorqueLaw`, e.g. an
+    operational-space baseline of :mod:`drake_singular.laws.osc`) it is the same system
+    — ports, input checks, diagnostics — with that law's torques.
 
     .. pydrake_system::
 
@@ -79,7 +109,8 @@ class SingularityController(LeafSystem):
         - actuation_clipped
         - input_fault
 
-    Ports (all quantities in the world frame W, SI units):
+    Ports (all quantities in the world frame W, SI units; names and sizes in
+    :mod:`drake_singular.systems.ports`):
 
     - ``estimated_state`` (2n): [q; v] of the arm (rad, rad/s).
     - ``X_WE_desired`` (abstract RigidTransform): desired pose of Ep.
@@ -98,6 +129,9 @@ class SingularityController(LeafSystem):
         plant: a finalized MultibodyPlant of the arm used as the controller's model
             (separate from the simulated plant).
         frame_E: the operational frame, a frame of ``plant``.
+        law: the torque law: None for the Chang–Khatib law built from ``gains``,
+            ``postures`` and ``control_period``; a TorqueLaw; or a factory
+            ``LawSetup -> TorqueLaw`` called with the checked arguments.
         p_EoEp_E: the operational point Ep in E (m).
         singularities: a SingularityModel; None picks the analytic PUMA model when
             ``plant`` is the PUMA 560, else the generic numeric one.
@@ -120,106 +154,45 @@ class SingularityController(LeafSystem):
         plant: MultibodyPlant,
         frame_E: Frame,
         *,
-        p_EoEp_E=(0.0, 0.0, 0.0),
+        law: LawArg = None,
+        p_EoEp_E: Sequence[float] | np.ndarray = (0.0, 0.0, 0.0),
         singularities: SingularityModel | None = None,
         gains: ControllerGains | None = None,
         postures: dict | None = None,
         control_period: float = 1e-3,
         on_invalid_input: str = "raise",
-        effort_limits=None,
-        task_rows=None,
+        effort_limits: Sequence[float] | np.ndarray | None = None,
+        task_rows: Sequence[int] | None = None,
     ):
         super().__init__()
-        if not isinstance(plant, MultibodyPlant):
-            raise ValueError(f"plant must be a MultibodyPlant, got {type(plant).__name__}")
-        if not plant.is_finalized():
-            raise ValueError("plant must be finalized (call plant.Finalize()) before use")
-        p = check_operational_point(plant, frame_E, p_EoEp_E)
-        if on_invalid_input not in _INVALID_INPUT_MODES:
-            raise ValueError(
-                f"on_invalid_input must be one of {_INVALID_INPUT_MODES}, got {on_invalid_input!r}"
-            )
-        if not (
-            isinstance(control_period, numbers.Real)
-            and math.isfinite(control_period)
-            and control_period > 0
-        ):
-            raise ValueError(f"control_period must be a number > 0 (s), got {control_period!r}")
+        setup = controller_setup(
+            plant,
+            frame_E,
+            p_EoEp_E=p_EoEp_E,
+            singularities=singularities,
+            gains=gains,
+            postures=postures,
+            control_period=control_period,
+            on_invalid_input=on_invalid_input,
+            effort_limits=effort_limits,
+            task_rows=task_rows,
+        )
+        self._law = build_law(
+            law, setup, gains=gains, postures=postures, effort_limits=effort_limits
+        )
         self._plant = plant
         self._frame_E = frame_E
-        self._p = p
+        self._p = setup.p_EoEp_E
         self._n = plant.num_velocities()
         self._nq = plant.num_positions()
-        if task_rows is None:
-            task_rows = tuple(range(6))
-        task_rows = tuple(int(r) for r in task_rows)
-        if (
-            not task_rows
-            or len(set(task_rows)) != len(task_rows)
-            or not all(0 <= r < 6 for r in task_rows)
-        ):
-            raise ValueError(
-                f"task_rows must be distinct indices into [ω; v] (0..5), got {task_rows}"
-            )
-        excluded_rows = tuple(r for r in range(6) if r not in task_rows)
-        if singularities is None:
-            from drake_singular.robots import is_puma560
-
-            if is_puma560(plant) and not excluded_rows:
-                singularities = Puma560Singularities(plant)
-            else:
-                from drake_singular.singularities.numeric import GenericSingularities
-
-                singularities = GenericSingularities(
-                    plant, frame_E, p_EoEp_E=p, task_rows=task_rows
-                )
-        if not isinstance(singularities, SingularityModel):
-            raise ValueError(
-                f"singularities must be a SingularityModel, got {type(singularities).__name__}"
-            )
-        # A model evaluates frames of the plant it was built on (e.g. Puma560Singularities
-        # of a PUMA plant handed the 3R plant): it must be this plant.
-        model_plant = getattr(singularities, "_plant", None)
-        if model_plant is not None and model_plant is not plant:
-            raise ValueError(
-                f"singularities ({type(singularities).__name__}) was built for another plant "
-                f"({model_plant.num_positions()} positions), not this one "
-                f"({plant.num_positions()} positions); build it on the controller's plant"
-            )
-        self._model = singularities
-        self._names = tuple(singularities.names)
-        k = len(self._names)
-        self._k = k
-        gains = ControllerGains() if gains is None else gains
-        if not isinstance(gains, ControllerGains):
-            raise ValueError(f"gains must be a ControllerGains, got {type(gains).__name__}")
-        for f in fields(gains):
-            # validate() accepts anything float() converts ("400", True); the law needs numbers.
-            val = getattr(gains, f.name)
-            if isinstance(val, bool) or not isinstance(val, numbers.Real):
-                raise ValueError(f"ControllerGains.{f.name} must be a number, got {val!r}")
-        gains.validate()
-        postures = dict(postures or {})
-        for name, sign in postures.items():
-            if name not in self._names:
-                raise ValueError(f"posture for unknown singularity {name!r}; known: {self._names}")
-            if sign not in (1, -1, 1.0, -1.0):
-                raise ValueError(f"posture for {name!r} must be +1 or -1, got {sign!r}")
-        self._config = StrategyConfig(
-            gains=gains, postures=postures, dt=control_period, excluded_rows=excluded_rows
-        )
+        self._model = setup.singularities
+        self._names = tuple(self._model.names)
+        self._k = len(self._names)
         self._on_invalid = on_invalid_input
-        self._limits = effort_limits_of(plant)
-        if effort_limits is not None:
-            lim = np.asarray(effort_limits, dtype=float)
-            if lim.shape != (self._n,) or not np.all(lim > 0) or np.any(np.isnan(lim)):
-                raise ValueError(
-                    f"effort_limits must be {self._n} values > 0 (N·m), got {effort_limits!r}"
-                )
-            self._limits = lim
-        self._B = plant.MakeActuationMatrix()
-        nu = self._B.shape[1]
+        self._declare_ports_and_cache(setup.control_period)
 
+    def _declare_ports_and_cache(self, control_period: float) -> None:
+        plant, k = self._plant, self._k
         self._state_port = self.DeclareVectorInputPort("estimated_state", self._nq + self._n)
         self._X_port = self.DeclareAbstractInputPort(
             "X_WE_desired", AbstractValue.Make(RigidTransform())
@@ -234,20 +207,17 @@ class SingularityController(LeafSystem):
         # the tick and the held-direction update share it: in a step Drake evaluates
         # them at different (state, held, time) — the update after the plant has
         # stepped — so a tick cache alone would run the analysis twice a step.
+        def scratch() -> AbstractValue:
+            return AbstractValue.Make(TickScratch(plant.CreateDefaultContext()))
+
         self._analysis = self.DeclareCacheEntry(
             "singularity analysis",
-            ValueProducer(
-                allocate=lambda: AbstractValue.Make(_TickHolder(plant.CreateDefaultContext())),
-                calc=self._calc_analysis,
-            ),
+            ValueProducer(allocate=scratch, calc=self._calc_analysis),
             {self._state_port.ticket()},
         )
         self._tick = self.DeclareCacheEntry(
             "singularity control tick",
-            ValueProducer(
-                allocate=lambda: AbstractValue.Make(_TickHolder(plant.CreateDefaultContext())),
-                calc=self._calc_tick,
-            ),
+            ValueProducer(allocate=scratch, calc=self._calc_tick),
             {
                 self._state_port.ticket(),
                 self._X_port.ticket(),
@@ -257,26 +227,18 @@ class SingularityController(LeafSystem):
                 self._analysis.ticket(),
             },
         )
-        deps = {self._tick.ticket()}
-        B = self._B
-        outputs = (
-            ("actuation", nu, lambda r: B.T @ r.tau),
-            ("singularity_measures", k, lambda r: r.measures),
-            ("singularity_active", k, lambda r: r.active),
-            ("singular_directions", 6 * k, lambda r: r.directions.reshape(-1)),
-            ("task_error", 6, lambda r: r.task_error),
-            ("actuation_clipped", nu, lambda r: B.T @ r.clipped),
-            ("input_fault", 1, lambda r: [1.0 if r.fault else 0.0]),
-        )
-        for name, size, value in outputs:
-            self.DeclareVectorOutputPort(
-                name,
-                size,
-                lambda c, o, value=value: o.SetFromVector(value(self._result(c))),
-                prerequisites_of_calc=deps,
-            )
+        B = plant.MakeActuationMatrix()
+        declare_controller_outputs(self, B, k, self.tick_result, {self._tick.ticket()})
 
-    # -- public helpers -------------------------------------------------------------
+    # -- public accessors ---------------------------------------------------------------
+    def law(self) -> TorqueLaw:
+        """The torque law this controller runs."""
+        return self._law
+
+    def plant(self) -> MultibodyPlant:
+        """The control plant (the controller's model of the arm)."""
+        return self._plant
+
     def singularity_names(self) -> tuple:
         """Names of the singularities, in the order of the measure/active outputs."""
         return self._names
@@ -285,150 +247,102 @@ class SingularityController(LeafSystem):
         return self._model
 
     def effort_limits(self) -> np.ndarray:
-        return self._limits.copy()
+        """|τ| limits (N·m) the law clips to, in generalized-velocity order (a copy)."""
+        return np.array(self._law.effort_limits, dtype=float)
 
     def epsilons(self) -> np.ndarray:
+        """εᵢ of each singularity, in ``singularity_names()`` order."""
         return np.array([self._model.epsilons[n] for n in self._names])
 
-    # -- callbacks ---------------------------------------------------------------------
-    def _result(self, context):
+    def tick_result(self, context: Any) -> TickResult:
+        """The TickResult of the control tick at ``context`` (what the outputs report)."""
         return self._tick.Eval(context).result
 
-    def _read_inputs(self, context):
-        """Inputs as arrays; raises ValueError naming the port on bad values."""
+    _result = tick_result  # the name experiments.stress used (remove once it switched)
+
+    # -- callbacks ---------------------------------------------------------------------
+    def _read_inputs(self, context: Any) -> tuple[np.ndarray, Any, np.ndarray, np.ndarray]:
+        """Inputs as arrays; raises InputPortError naming the port on bad values."""
         x = self._state_port.Eval(context)
         X = self._X_port.Eval(context)
         V = self._V_port.Eval(context)
         A = self._A_port.Eval(context)
         for name, val in (("estimated_state", x), ("V_WE_desired", V), ("A_WE_desired", A)):
             if not np.isfinite(val).all():
-                raise ValueError(f"input port {name!r} has non-finite values: {np.asarray(val)}")
+                raise InputPortError(
+                    f"input port {name!r} has non-finite values: {np.asarray(val)}"
+                )
         M = X.GetAsMatrix4()
         if not np.isfinite(M).all():
-            raise ValueError(f"input port 'X_WE_desired' has non-finite values:\n{M}")
+            raise InputPortError(f"input port 'X_WE_desired' has non-finite values:\n{M}")
         # RigidTransform does not check its rotation in release builds.
         R = M[:3, :3]
         if not np.abs(R.T @ R - _EYE3).max() < 1e-6:
-            raise ValueError(f"input port 'X_WE_desired' has a non-orthonormal rotation:\n{R}")
+            raise InputPortError(f"input port 'X_WE_desired' has a non-orthonormal rotation:\n{R}")
         return np.asarray(x), X, np.asarray(V), np.asarray(A)
 
-    def _calc_tick(self, context, abstract_value):
+    def _calc_tick(self, context: Any, abstract_value: Any) -> None:
         holder = abstract_value.get_mutable_value()
         held = context.get_discrete_state(self._held_index).get_value().reshape(self._k, 3)
         plant = self._plant
         try:
             x, X_d, V_d, A_d = self._read_inputs(context)
-            fault = False
-        except ValueError:
+        except InputPortError:
             if self._on_invalid == "raise":
                 raise
-            fault = True
             x = self._state_port.Eval(context)
             x = np.where(np.isfinite(x), x, 0.0)
-        v = x[self._nq :]
-        if fault:
             pc = holder.plant_context
             plant.SetPositionsAndVelocities(pc, x)
-            holder.result = self._hold_result(pc, v, held)
+            g = -plant.CalcGravityGeneralizedForces(pc)
+            holder.result = self._law.hold_result(g, plant.CalcMassMatrix(pc), x[self._nq :], held)
             return
+        v = x[self._nq :]
         # The analysis entry's plant Context already holds this state (and its
         # kinematics): evaluate the plant terms there rather than in a second Context.
         analysis = self._analysis.Eval(context)
         terms = eval_opspace_terms(plant, analysis.plant_context, self._frame_E, self._p)
-        holder.result = self._torque_law(terms, v, analysis.result, X_d, V_d, A_d, held)
+        desired = DesiredMotion(X_d, V_d, A_d)
+        holder.result = self._law.compute(terms, v, analysis.result, desired, held)
 
-    def _calc_analysis(self, context, abstract_value):
+    def _calc_analysis(self, context: Any, abstract_value: Any) -> None:
         holder = abstract_value.get_mutable_value()
         x = np.asarray(self._state_port.Eval(context))
         self._plant.SetPositionsAndVelocities(holder.plant_context, x)
         holder.result = self._model.analyze(self._plant, holder.plant_context, x[self._nq :])
 
-    def _torque_law(self, terms, v, sings, X_d, V_d, A_d, held):
-        """The TickResult of one tick from the plant terms and the inputs.
-
-        Subclasses (the baselines of :mod:`drake_singular.systems.baselines`) override this
-        to replace the singularity strategy and keep the ports, the input checks and
-        the diagnostics.
-        """
-        return singularity_torques(
-            terms,
-            v,
-            sings,
-            X_d,
-            V_d,
-            A_d,
-            held,
-            self._config,
-            self._model.type1_targets,
-            self._limits,
-        )
-
-    def _hold_result(self, pc, v, held):
-        from drake_singular.laws.chang_khatib import TickResult
-
-        plant = self._plant
-        g = -plant.CalcGravityGeneralizedForces(pc)
-        A = plant.CalcMassMatrix(pc)
-        tau = g - self._config.gains.kd_null * (A @ v)
-        tau_c = np.clip(tau, -self._limits, self._limits)
-        k = self._k
-        r = TickResult(
-            tau=tau_c,
-            tau_unclipped=tau,
-            clipped=(np.abs(tau) > self._limits).astype(float),
-            task_error=np.zeros(6),
-            measures=np.zeros(k),
-            active=np.zeros(k),
-            weights=np.zeros(k),
-            directions=np.zeros((k, 6)),
-            held=held.copy(),
-            fault=True,
-        )
-        return r
-
-    def _update_held(self, context, discrete_state):
+    def _update_held(self, context: Any, discrete_state: Any) -> None:
+        if not self._law.uses_held:
+            return  # the law holds no direction: the held state stays zero, unused
         held = None
         if self._tick.is_out_of_date(context):
-            held = self._held_outside_neighbourhoods(context)
+            held = self._held_without_tick(context)
         if held is None:
-            held = self._result(context).held
+            held = self.tick_result(context).held
         discrete_state.get_mutable_vector(self._held_index).SetFromVector(held.reshape(-1))
 
-    def _held_outside_neighbourhoods(self, context):
-        """The tick's ``held`` output without computing its torque, or None.
-
-        When no singularity has a positive strategy weight (|sᵢ| ≥ εᵢ for all), the
-        tick's held directions are each Type 2 direction's current axis (zeros for
-        Type 1) — independent of the held input and of the desired motion — so the
-        analysis alone gives them. Otherwise, and on invalid inputs (the tick handles
-        those), None.
-        """
+    def _held_without_tick(self, context: Any) -> np.ndarray | None:
+        """The tick's ``held`` output without computing its torque, if the law can tell it
+        from the analysis alone (TorqueLaw.held_without_torques); None on invalid inputs
+        (the tick handles those)."""
         try:
             self._read_inputs(context)
-        except ValueError:
+        except InputPortError:
             return None
-        sings = self._analysis.Eval(context).result
-        beta = self._config.gains.blend
-        held = np.zeros((self._k, 3))
-        for i, s in enumerate(sings):
-            if blend_weight(s.measure, s.epsilon, beta) > 0.0:
-                return None
-            if s.type == 2:
-                held[i] = s.axis
-        return held
+        return self._law.held_without_torques(self._analysis.Eval(context).result)
 
 
 def add_singularity_controller(
-    builder,
+    builder: Any,
     plant: MultibodyPlant,
     control_plant: MultibodyPlant,
     frame_E: Frame,
-    trajectory,
+    trajectory: Any,
     *,
-    model_instance=None,
+    model_instance: Any = None,
     name: str = "singularity_controller",
-    **controller_kwargs,
-):
+    **controller_kwargs: Any,
+) -> tuple[SingularityController, PoseTrajectorySource]:
     """Adds a SingularityController and a PoseTrajectorySource and wires them.
 
     ``plant``'s state output (of ``model_instance``, default the whole plant) feeds

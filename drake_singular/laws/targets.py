@@ -1,0 +1,135 @@
+"""The targets of the singular strategy (Chang & Khatib 1995, §4): the hand-over weight,
+the Type 1 measure targets without a closed-form map, and the Type 2 direction target."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from drake_singular.singularities import ROTATIONAL, Singularity
+
+
+def blend_weight(measure: float, epsilon: float, beta: float) -> float:
+    """0 for |s| ≥ ε, 1 for |s| ≤ βε, C¹ smoothstep between."""
+    x = (epsilon - abs(measure)) / ((1.0 - beta) * epsilon)
+    if x <= 0.0:
+        return 0.0
+    if x >= 1.0:
+        return 1.0
+    return x * x * (3.0 - 2.0 * x)
+
+
+def type2_target(
+    s: Singularity, held: np.ndarray, demand: np.ndarray, turn_speed: float, max_step: float
+) -> tuple[np.ndarray, float, np.ndarray | None]:
+    """(target, alpha, d_perp): the direction the Type 2 singular direction should
+    take (unit, W), how much it is turning (0…1), and the unit part of the demanded
+    motion orthogonal to it (or None).
+
+    Hold the direction it had on entering the neighbourhood; when the demanded
+    motion ``demand`` (rad/s or m/s) has a component along it, turn it orthogonal to
+    that motion first (paper §4.1). The switch between holding and turning is a
+    smoothstep in |c·demand| / ``turn_speed``, and the target moves from the held
+    direction by at most ``max_step`` (rad) per tick, so it never jumps.
+    """
+    c = s.axis
+    base = held if np.linalg.norm(held) > 0.5 else c
+    if base @ c < 0:
+        base = -base
+    nd = float(np.linalg.norm(demand))
+    # Turn while the demanded motion is significant (|demand| ≳ turn_speed) and has a
+    # component along c (|cos| ≳ 0.1); both gates are smoothsteps, so no jumps.
+    x = min(max(nd / turn_speed - 1.0, 0.0), 1.0)
+    gate = x * x * (3.0 - 2.0 * x)
+    if gate == 0.0:
+        return base, 0.0, None
+    y = min(max(abs(float(c @ demand)) / (0.1 * nd) - 1.0, 0.0), 1.0)
+    alpha = gate * y * y * (3.0 - 2.0 * y)
+    if alpha == 0.0:
+        return base, 0.0, None
+    d = demand / np.linalg.norm(demand)
+    if s.turn_axis is not None:
+        # Null-space motion turns c about turn_axis: aim for the reachable direction ⟂ d.
+        turn = np.cross(s.turn_axis, d)
+    else:
+        turn = base - (base @ d) * d
+    nt = float(np.linalg.norm(turn))
+    if nt < 1e-6:
+        return base, 0.0, None
+    d_perp = d - (d @ c) * c
+    d_perp = d_perp / np.linalg.norm(d_perp) if np.linalg.norm(d_perp) > 1e-9 else None
+    turn /= nt
+    if turn @ base < 0:
+        turn = -turn
+    goal = (1.0 - alpha) * base + alpha * turn
+    goal /= np.linalg.norm(goal)
+    angle = math.acos(min(max(float(base @ goal), -1.0), 1.0))
+    if angle <= max_step:
+        return goal, alpha, d_perp
+    # Rotate base towards goal by max_step (slerp on the unit sphere).
+    ortho = goal - (base @ goal) * base
+    ortho /= np.linalg.norm(ortho)
+    return math.cos(max_step) * base + math.sin(max_step) * ortho, alpha, d_perp
+
+
+def type1_rate_targets(
+    s: Singularity, V_desired: np.ndarray, catchup: np.ndarray, gains: Any, dt: float
+) -> tuple[float, float, float]:
+    """(s_d, ṡ_d, s̈_d) on the + side for a Type 1 singularity without a map from the
+    task to sᵢ (the generic model): rate control (paper §4.2).
+
+    The demanded motion along the direction (commanded twist plus the saturated error
+    term) either points where null-space motion can take the operational point
+    (``reach_sign``): leave the singularity at a rate that grows with the demand, up to
+    ``max_measure_rate``; or beyond it: drive sᵢ to 0. With no demand, hold sᵢ.
+    """
+    blk = slice(0, 3) if s.kind == ROTATIONAL else slice(3, 6)
+    demand = float(s.axis @ (V_desired[blk] + catchup[blk]))
+    m = abs(s.measure)
+    ref = 0.05  # m/s or rad/s: the demand at which the full exit rate is used
+    x = min(abs(demand) / ref, 1.0)
+    if s.reach_sign * demand > 0.0:
+        rate = gains.max_measure_rate * float(np.linalg.norm(s.gradient)) * x
+        return m + rate * dt, rate, 0.0
+    if s.reach_sign * demand < 0.0:
+        return (1.0 - x) * m, 0.0, 0.0
+    return m, 0.0, 0.0
+
+
+def signed_type1_target(
+    s: Singularity, tgt: tuple[float, float, float], gains: Any, postures: dict
+) -> tuple[float, float, float]:
+    """(s_d, ṡ_d, s̈_d) of a Type 1 measure from its + side target ``tgt``: on the side
+    the arm is on (or, leaving sᵢ = 0, the posture's), rate bounded by
+    ``max_measure_rate`` and acceleration by ``max_measure_accel`` per unit |∂sᵢ/∂q|
+    (1/s, 1/s² times the measure's unit), both faded to 0 within 0.1 εᵢ of the lock.
+    """
+    # The targets are odd in the posture sign. Keep the side the arm is on,
+    # unless the desired motion leaves sᵢ = 0 (ṡ_d > 0 on the + side) from
+    # within 0.1 ε of it: then the requested posture picks the side (§4.2).
+    leaving = tgt[1] > 0.0 and abs(s.measure) < 0.1 * s.epsilon
+    if leaving or s.measure == 0.0:
+        sign = float(postures.get(s.name, 1.0))
+    else:
+        sign = 1.0 if s.measure > 0 else -1.0
+    s_d, sd_d, sdd_d = (sign * tgt[0], sign * tgt[1], sign * tgt[2])
+    rate_max = gains.max_measure_rate * float(np.linalg.norm(s.gradient))
+    sd_d = float(np.clip(sd_d, -rate_max, rate_max))
+    # s_d ∝ √(distance to the lock), so s̈_d grows without bound as s_d → 0:
+    # bound it (joint acceleration per unit |∂sᵢ/∂q|), and fade the bound to
+    # 0 within 0.1 εᵢ of the lock so the feedforward starts and ends smoothly.
+    acc_max = gains.max_measure_accel * float(np.linalg.norm(s.gradient))
+    acc_max *= min(1.0, abs(s_d) / (0.1 * s.epsilon))
+    sdd_d = float(np.clip(sdd_d, -acc_max, acc_max))
+    if sd_d * s_d < 0.0:
+        # Approaching the lock: fade the rate too, so a target that reaches or
+        # crosses full reach mid-motion (s_d clamped at 0) does not step it.
+        sd_d *= min(1.0, abs(s_d) / (0.1 * s.epsilon))
+    return s_d, sd_d, sdd_d
+
+
+# The names the strategy module used before (kept for callers and tests).
+_type2_target = type2_target
+_type1_rate_targets = type1_rate_targets
