@@ -17,22 +17,19 @@ from pydrake.common.eigen_geometry import AngleAxis
 from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform, RotationMatrix
 
-from drake_singular.opspace import eval_opspace_terms
-from drake_singular.scenarios import load_scenario
-from drake_singular.scenarios.controllers import CONTROLLERS
-from drake_singular.scenarios.run import make_control_plant, run_scenario
-from drake_singular.systems.baselines import (
-    AdaptiveDampedOsc,
-    DampedOsc,
-    DiffIkController,
-    PinvOsc,
-    TruncatedOsc,
+from drake_singular.laws.osc import (
     chiaverini_damping,
     damped_lambda,
     pinv_lambda,
     truncated_lambda,
 )
+from drake_singular.opspace import eval_opspace_terms
+from drake_singular.scenarios import load_scenario
+from drake_singular.scenarios.controllers import CONTROLLERS
+from drake_singular.scenarios.run import make_control_plant, run_scenario
 from drake_singular.systems.controller import effort_limits_of
+from drake_singular.systems.diffik import DiffIkController
+from drake_singular.systems.osc import AdaptiveDampedOsc, DampedOsc, PinvOsc, TruncatedOsc
 
 KINDS = tuple(k for k in CONTROLLERS if k != "singularity")
 OSC_EXACT_WHEN_REGULAR = ("osc_pinv", "osc_adaptive_dls", "osc_truncated")

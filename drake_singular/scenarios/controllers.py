@@ -1,78 +1,83 @@
 """Controller kinds a scenario can run: kind name -> factory, filled explicitly here.
 
-A factory is ``factory(control_plant, frame_E, scenario, effort_limits) -> LeafSystem``
-with the ports of :class:`~drake_singular.systems.controller.SingularityController`.
+A factory is ``factory(control_plant, frame_E, scenario, effort_limits, **kwargs) ->
+LeafSystem`` with the ports of :class:`~drake_singular.systems.controller.SingularityController`
+(:data:`~drake_singular.systems.ports.CONTROLLER_INPUTS` / ``CONTROLLER_OUTPUTS``).
+Every kind uses the scenario robot's singularity model
+(:meth:`~drake_singular.robots.RobotSpec.make_singularity_model`, with the scenario's
+εᵢ), task rows and gains; ``kwargs`` (e.g. ``on_invalid_input``) go to the controller.
 """
 
 from __future__ import annotations
 
-from drake_singular.robots import PLANAR_TASK_ROWS, elbow_posture_sign
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import Frame
+from pydrake.systems.framework import LeafSystem
+
+from drake_singular.robots import FULL_TASK_ROWS, get_robot
 from drake_singular.scenarios.schema import Scenario
-from drake_singular.singularities import Puma560Singularities
-from drake_singular.systems.baselines import (
-    AdaptiveDampedOsc,
-    DampedOsc,
-    DiffIkController,
-    PinvOsc,
-    TruncatedOsc,
-)
 from drake_singular.systems.controller import SingularityController
+from drake_singular.systems.diffik import DiffIkController
+from drake_singular.systems.osc import AdaptiveDampedOsc, DampedOsc, PinvOsc, TruncatedOsc
+
+ControllerFactory = Callable[..., LeafSystem]
 
 
-def make_singularity_controller(
-    control_plant, frame, scenario: Scenario, effort_limits, **controller_kwargs
-):
-    """The SingularityController a scenario asks for (the ``singularity`` kind).
-
-    The PUMA uses its analytic model with the scenario's ε and elbow posture; the
-    planar 3R arm the generic model on its planar task rows (ωz, vx, vy).
-    ``controller_kwargs`` go to SingularityController (e.g. ``on_invalid_input``).
-    """
-    model = None
-    postures = {}
-    task_rows = None
-    if scenario.robot == "puma560":
-        model = Puma560Singularities(control_plant, epsilons=scenario.epsilons or None)
-        postures = {"elbow": elbow_posture_sign(scenario.posture)}
-    else:
-        task_rows = PLANAR_TASK_ROWS
-    return SingularityController(
-        control_plant,
-        frame,
-        singularities=model,
-        gains=scenario.gains,
-        postures=postures,
-        control_period=scenario.time_step,
-        effort_limits=effort_limits,
-        task_rows=task_rows,
-        **controller_kwargs,
-    )
-
-
-def _controller_kwargs(control_plant, scenario, effort_limits):
-    model = None
-    if scenario.robot == "puma560":
-        model = Puma560Singularities(control_plant, epsilons=scenario.epsilons or None)
+def _common_kwargs(control_plant: MultibodyPlant, scenario: Scenario, effort_limits) -> dict:
+    """The singularity model, gains, control period, limits and task rows of a scenario."""
+    robot = get_robot(scenario.robot)
+    model = robot.make_singularity_model(control_plant, epsilons=scenario.epsilons or None)
     return dict(
         singularities=model,
         gains=scenario.gains,
         control_period=scenario.time_step,
         effort_limits=effort_limits,
+        # None: the controller's default, the full 6-D task.
+        task_rows=None if tuple(robot.task_rows) == FULL_TASK_ROWS else robot.task_rows,
     )
 
 
-def _osc_factory(cls):
-    def make(control_plant, frame, scenario, effort_limits):
-        kwargs = _controller_kwargs(control_plant, scenario, effort_limits)
-        return cls(control_plant, frame, **kwargs)
+def make_singularity_controller(
+    control_plant: MultibodyPlant,
+    frame: Frame,
+    scenario: Scenario,
+    effort_limits: np.ndarray,
+    **controller_kwargs: Any,
+) -> SingularityController:
+    """CONTROLLERS['singularity']: the paper's controller, with the robot's posture signs.
+
+    (The PUMA: its analytic model with the scenario's ε and the elbow sign of the
+    scenario's posture; the planar 3R arm: the numeric model on its planar task rows.)
+    """
+    kwargs = _common_kwargs(control_plant, scenario, effort_limits)
+    postures = get_robot(scenario.robot).postures(scenario.posture)
+    return SingularityController(
+        control_plant, frame, postures=postures, **kwargs, **controller_kwargs
+    )
+
+
+def _osc_factory(cls: type) -> ControllerFactory:
+    def make(control_plant, frame, scenario, effort_limits, **controller_kwargs):
+        kwargs = _common_kwargs(control_plant, scenario, effort_limits)
+        return cls(control_plant, frame, **kwargs, **controller_kwargs)
 
     make.__doc__ = f"CONTROLLERS[{cls.kind!r}]: a {cls.__name__} for a scenario."
     return make
 
 
-def make_diffik_controller(control_plant, frame, scenario, effort_limits):
+def make_diffik_controller(
+    control_plant: MultibodyPlant,
+    frame: Frame,
+    scenario: Scenario,
+    effort_limits: np.ndarray,
+    **controller_kwargs: Any,
+) -> DiffIkController:
     """CONTROLLERS['diffik']: a DiffIkController for a scenario."""
-    kw = _controller_kwargs(control_plant, scenario, effort_limits)
+    kw = _common_kwargs(control_plant, scenario, effort_limits)
     return DiffIkController(
         control_plant,
         frame,
@@ -80,12 +85,13 @@ def make_diffik_controller(control_plant, frame, scenario, effort_limits):
         singularities=kw["singularities"],
         effort_limits=effort_limits,
         kd_null=scenario.gains.kd_null,
+        **controller_kwargs,
     )
 
 
-#: Controller kind → factory(control_plant, frame_E, scenario, effort_limits) -> LeafSystem
-#: with the ports of SingularityController.
-CONTROLLERS = {
+#: Controller kind → factory(control_plant, frame_E, scenario, effort_limits, **kwargs)
+#: -> LeafSystem with the ports of SingularityController.
+CONTROLLERS: dict[str, ControllerFactory] = {
     "singularity": make_singularity_controller,
     "osc_pinv": _osc_factory(PinvOsc),
     "osc_dls": _osc_factory(DampedOsc),
