@@ -244,21 +244,12 @@ def _build_diffik(
 ) -> None:
     """Builds the integrator → derivatives → inverse dynamics → outputs chain into
     ``diagram``, exporting the controller ports."""
-    from pydrake.multibody.inverse_kinematics import (
-        DifferentialInverseKinematicsIntegrator,
-        DifferentialInverseKinematicsParameters,
-    )
+    from pydrake.multibody.inverse_kinematics import DifferentialInverseKinematicsIntegrator
     from pydrake.systems.controllers import InverseDynamicsController
     from pydrake.systems.primitives import DiscreteDerivative, Multiplexer
 
     nq, n = plant.num_positions(), plant.num_velocities()
-    params = DifferentialInverseKinematicsParameters(num_positions=nq, num_velocities=n)
-    params.set_time_step(dt)
-    params.set_joint_velocity_limits((-np.full(n, vmax), np.full(n, vmax)))
-    lo, hi = plant.GetPositionLowerLimits(), plant.GetPositionUpperLimits()
-    if np.all(np.isfinite(lo)) and np.all(np.isfinite(hi)):
-        params.set_joint_position_limits((lo, hi))
-
+    params = _diffik_parameters(plant, dt, vmax)
     builder = DiagramBuilder()
     ik = builder.AddNamedSystem(
         "diff_ik_integrator",
@@ -300,6 +291,28 @@ def _build_diffik(
     builder.Connect(mux.get_output_port(0), idc.GetInputPort("desired_state"))
     builder.Connect(idc.GetOutputPort("actuation"), outputs.GetInputPort("raw_actuation"))
 
+    _export_ports(builder, ik, idc, outputs)
+    builder.BuildInto(diagram)
+
+
+def _diffik_parameters(plant: MultibodyPlant, dt: float, vmax: float) -> Any:
+    """The QP's parameters: time step (s), |v| ≤ vmax (rad/s), the plant's position
+    limits when all are finite."""
+    from pydrake.multibody.inverse_kinematics import DifferentialInverseKinematicsParameters
+
+    nq, n = plant.num_positions(), plant.num_velocities()
+    params = DifferentialInverseKinematicsParameters(num_positions=nq, num_velocities=n)
+    params.set_time_step(dt)
+    params.set_joint_velocity_limits((-np.full(n, vmax), np.full(n, vmax)))
+    lo, hi = plant.GetPositionLowerLimits(), plant.GetPositionUpperLimits()
+    if np.all(np.isfinite(lo)) and np.all(np.isfinite(hi)):
+        params.set_joint_position_limits((lo, hi))
+    return params
+
+
+def _export_ports(builder: DiagramBuilder, ik: Any, idc: Any, outputs: _DiffIkOutputs) -> None:
+    """Exports the controller ports (systems.ports): the state feeds the inverse
+    dynamics, the integrator and the outputs; the pose the integrator and the outputs."""
     state, X_d, V_d, A_d = INPUT_NAMES
     builder.ExportInput(idc.GetInputPort(state), state)
     builder.ConnectInput(state, ik.GetInputPort("robot_state"))
@@ -310,4 +323,3 @@ def _build_diffik(
     builder.ExportInput(outputs.GetInputPort(A_d), A_d)
     for name in OUTPUT_NAMES:
         builder.ExportOutput(outputs.GetOutputPort(name), name)
-    builder.BuildInto(diagram)
