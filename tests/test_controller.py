@@ -234,3 +234,34 @@ def test_bad_construction_arguments(plant):
         _controller(plant, p_EoEp_E=(0.0, 0.0))
     with pytest.raises(ValueError, match="epsilon"):
         Puma560Singularities(plant, epsilons={"elbow": 0.0})
+
+
+def test_a_law_is_handed_to_the_one_controller(plant):
+    """law=None is the Chang–Khatib law; a TorqueLaw instance or a factory runs in the
+    same LeafSystem (same ports); the tick's result is public."""
+    from drake_singular.laws.chang_khatib import ChangKhatibLaw
+    from drake_singular.laws.osc import DampedOscLaw
+    from drake_singular.systems.osc import DampedOsc
+    from drake_singular.systems.ports import OUTPUT_NAMES
+
+    ours = _controller(plant)
+    assert isinstance(ours.law(), ChangKhatibLaw) and ours.plant() is plant
+    law = DampedOscLaw(
+        effort_limits=ours.effort_limits(), characteristic_length=0.625, damping=0.05
+    )
+    theirs = _controller(plant, law=law)
+    assert theirs.law() is law
+    baseline = DampedOsc(plant, plant.GetFrameByName("link6"), characteristic_length=0.625)
+    assert type(baseline.law()) is DampedOscLaw and isinstance(baseline, SingularityController)
+    q = np.array([0.2, 0.5, -0.6, 0.3, 0.9, 0.2])
+    v = np.array([0.1, -0.2, 0.15, 0.3, -0.1, 0.2])
+    X_d = _pose(plant, q + 0.01)
+    tau_a, _ = _eval(theirs, plant, q, v, X_d)
+    tau_b, ctx = _eval(baseline, plant, q, v, X_d)
+    np.testing.assert_array_equal(tau_a, tau_b)
+    r = baseline.tick_result(ctx)
+    np.testing.assert_array_equal(r.tau, tau_b)  # B = I on the PUMA
+    names = [baseline.get_output_port(i).get_name() for i in range(baseline.num_output_ports())]
+    assert tuple(names) == OUTPUT_NAMES
+    with pytest.raises(ValueError, match="gains, postures and effort_limits configure"):
+        _controller(plant, law=law, gains=ControllerGains())
