@@ -183,12 +183,12 @@ def test_hold_rides_through_50_ms_of_nan_desired_inputs():
 def test_raise_stops_the_run_at_the_fault_naming_the_port():
     r = stress.input_fault_run(mode="raise", start=0.1, duration=0.05, run_duration=0.3)
     assert not r["completed"]
-    assert r["error"].startswith("ValueError: input port 'V_WE_desired' has non-finite")
+    assert r["error"].startswith("InputPortError: input port 'V_WE_desired' has non-finite")
     assert r["sim_time_s"] == pytest.approx(0.1, abs=2e-3)
     r = stress.input_fault_run(
         mode="raise", start=0.1, duration=0.05, run_duration=0.3, corrupt=("X_WE",), value=math.inf
     )
-    assert r["error"].startswith("ValueError: input port 'X_WE_desired' has non-finite")
+    assert r["error"].startswith("InputPortError: input port 'X_WE_desired' has non-finite")
 
 
 # ------------------------------------------------------------------- closed loop, slow
