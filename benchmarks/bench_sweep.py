@@ -119,9 +119,6 @@ def main(argv=None):
 
     import dask
     import distributed
-    from dask.distributed import Client, LocalCluster
-
-    import drake_singular.experiments.sweep as sweep
 
     result = {
         "machine": {
@@ -137,81 +134,12 @@ def main(argv=None):
         real = make_cases(args.cases, args.duration, tmp)
         trivial = make_cases(args.trivial, 0.002, tmp)
         result["real_case_simulated_s"] = args.duration
-
-        # Start-up: a fresh local pool (the fork server, pydrake preloaded, starts on the
-        # first pool of a process) and a fresh Dask cluster with its workers' imports.
-        t0 = time.perf_counter()
-        timed_sweep(trivial[:2], tmp, "warm_local", workers=2)
-        result["startup_local_pool_first_s"] = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        timed_sweep(trivial[:2], tmp, "warm_local2", workers=2)
-        result["startup_local_pool_again_s"] = time.perf_counter() - t0
-
-        t0 = time.perf_counter()
-        cluster = LocalCluster(
-            n_workers=2,
-            threads_per_worker=1,
-            processes=True,
-            host="127.0.0.1",
-            dashboard_address=None,
-        )
-        client = Client(cluster)
-        client.run(importlib.import_module, "drake_singular.scenarios.run")
-        result["startup_dask_cluster_s"] = time.perf_counter() - t0
-        try:
-            paths = {
-                "in_process": dict(workers=0),
-                "local_1": dict(workers=1),
-                "local_2": dict(workers=2),
-                "dask_2": dict(client=client),
-            }
-            runs = {}
-            for kind, cases in (("real", real), ("trivial", trivial)):
-                raw = {name: [] for name in paths}
-                for rep in range(args.repeat):
-                    # Rotate the order so that a change in the machine's load hits all paths.
-                    names = list(paths)[rep % len(paths) :] + list(paths)[: rep % len(paths)]
-                    for name in names:
-                        if kind == "real" and name == "in_process":
-                            continue  # the same as local_1 but for the pool
-                        raw[name].append(timed_sweep(cases, tmp, name, **paths[name]))
-                runs[kind] = {name: summarize(v) for name, v in raw.items() if v}
-            # Round trip of an empty task through the scheduler (no Drake at all).
-            n = 200
-            t0 = time.perf_counter()
-            for f in distributed.as_completed(
-                [client.submit(int, i, pure=False) for i in range(n)]
-            ):
-                f.result()
-            result["dask_empty_task_s"] = (time.perf_counter() - t0) / n
-        finally:
-            client.close()
-            cluster.close()
-
-        # Same rows whatever the path (metrics to 1e-12), the determinism claim.
-        ref = {r["case_id"]: sweep.deterministic_part(r) for r in runs["real"]["local_1"]["rows"]}
-        result["rows_identical_across_paths"] = all(
-            {r["case_id"]: sweep.deterministic_part(r) for r in run["rows"]} == ref
-            for run in runs["real"].values()
-        )
+        runs = measure(result, real, trivial, tmp, args.repeat)
     for kind in runs.values():
         for run in kind.values():
             del run["rows"]
-    r1 = runs["real"]["local_1"]["cases_per_minute"]
-    result["runs"] = runs
-    result["cases_per_minute"] = {k: v["cases_per_minute"] for k, v in runs["real"].items()}
-    result["parallel_efficiency_local_2"] = runs["real"]["local_2"]["cases_per_minute"] / (2 * r1)
-    result["parallel_efficiency_dask_2"] = runs["real"]["dask_2"]["cases_per_minute"] / (2 * r1)
-    result["cpu_share"] = {k: v["cpu_share"] for k, v in runs["real"].items()}
-    triv = runs["trivial"]
-    result["overhead_per_case_s"] = {k: v["overhead_per_case_s"] for k, v in triv.items()}
-    result["dask_vs_local_2_extra_per_case_s"] = (
-        triv["dask_2"]["elapsed_s"] - triv["local_2"]["elapsed_s"]
-    ) / args.trivial
+    result.update(figures(runs, args.trivial))
     result["load_average_after"] = loadavg()
-    result["mean_real_case_wall_s"] = statistics.mean(
-        v["mean_in_case_wall_s"] for v in runs["real"].values()
-    )
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(result, indent=2) + "\n")
     print(json.dumps({k: v for k, v in result.items() if k != "runs"}, indent=2))
@@ -224,6 +152,89 @@ def main(argv=None):
                 f"cpu {v['mean_in_case_cpu_s']:.3f} s, cpu share {v['cpu_share']:.2f}"
             )
     return 0
+
+
+def measure(result, real, trivial, tmp, repeat):
+    """Start-up times into ``result``; the runs of every path (rows included), by kind."""
+    import distributed
+    from dask.distributed import Client, LocalCluster
+
+    import drake_singular.experiments.sweep as sweep
+
+    # Start-up: a fresh local pool (the fork server, pydrake preloaded, starts on the
+    # first pool of a process) and a fresh Dask cluster with its workers' imports.
+    t0 = time.perf_counter()
+    timed_sweep(trivial[:2], tmp, "warm_local", workers=2)
+    result["startup_local_pool_first_s"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    timed_sweep(trivial[:2], tmp, "warm_local2", workers=2)
+    result["startup_local_pool_again_s"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    cluster = LocalCluster(
+        n_workers=2,
+        threads_per_worker=1,
+        processes=True,
+        host="127.0.0.1",
+        dashboard_address=None,
+    )
+    client = Client(cluster)
+    client.run(importlib.import_module, "drake_singular.scenarios.run")
+    result["startup_dask_cluster_s"] = time.perf_counter() - t0
+    try:
+        paths = {
+            "in_process": dict(workers=0),
+            "local_1": dict(workers=1),
+            "local_2": dict(workers=2),
+            "dask_2": dict(client=client),
+        }
+        runs = {}
+        for kind, cases in (("real", real), ("trivial", trivial)):
+            raw = {name: [] for name in paths}
+            for rep in range(repeat):
+                # Rotate the order so that a change in the machine's load hits all paths.
+                names = list(paths)[rep % len(paths) :] + list(paths)[: rep % len(paths)]
+                for name in names:
+                    if kind == "real" and name == "in_process":
+                        continue  # the same as local_1 but for the pool
+                    raw[name].append(timed_sweep(cases, tmp, name, **paths[name]))
+            runs[kind] = {name: summarize(v) for name, v in raw.items() if v}
+        # Round trip of an empty task through the scheduler (no Drake at all).
+        n = 200
+        t0 = time.perf_counter()
+        for f in distributed.as_completed([client.submit(int, i, pure=False) for i in range(n)]):
+            f.result()
+        result["dask_empty_task_s"] = (time.perf_counter() - t0) / n
+    finally:
+        client.close()
+        cluster.close()
+    # Same rows whatever the path (metrics to 1e-12), the determinism claim.
+    ref = {r["case_id"]: sweep.deterministic_part(r) for r in runs["real"]["local_1"]["rows"]}
+    result["rows_identical_across_paths"] = all(
+        {r["case_id"]: sweep.deterministic_part(r) for r in run["rows"]} == ref
+        for run in runs["real"].values()
+    )
+    return runs
+
+
+def figures(runs, n_trivial):
+    """The headline figures of the runs (rows removed)."""
+    r1 = runs["real"]["local_1"]["cases_per_minute"]
+    triv = runs["trivial"]
+    return {
+        "runs": runs,
+        "cases_per_minute": {k: v["cases_per_minute"] for k, v in runs["real"].items()},
+        "parallel_efficiency_local_2": runs["real"]["local_2"]["cases_per_minute"] / (2 * r1),
+        "parallel_efficiency_dask_2": runs["real"]["dask_2"]["cases_per_minute"] / (2 * r1),
+        "cpu_share": {k: v["cpu_share"] for k, v in runs["real"].items()},
+        "overhead_per_case_s": {k: v["overhead_per_case_s"] for k, v in triv.items()},
+        "dask_vs_local_2_extra_per_case_s": (
+            triv["dask_2"]["elapsed_s"] - triv["local_2"]["elapsed_s"]
+        )
+        / n_trivial,
+        "mean_real_case_wall_s": statistics.mean(
+            v["mean_in_case_wall_s"] for v in runs["real"].values()
+        ),
+    }
 
 
 if __name__ == "__main__":

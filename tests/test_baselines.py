@@ -24,9 +24,10 @@ from drake_singular.laws.osc import (
     truncated_lambda,
 )
 from drake_singular.opspace import eval_opspace_terms
+from drake_singular.robots import get_robot
 from drake_singular.scenarios import load_scenario
 from drake_singular.scenarios.controllers import CONTROLLERS
-from drake_singular.scenarios.run import make_control_plant, run_scenario
+from drake_singular.scenarios.run import run_scenario
 from drake_singular.systems.controller import effort_limits_of
 from drake_singular.systems.diffik import DiffIkController
 from drake_singular.systems.osc import AdaptiveDampedOsc, DampedOsc, PinvOsc, TruncatedOsc
@@ -45,7 +46,7 @@ Q_LOCK = np.array([0.0, 0.3, math.atan2(-0.4318, 0.0203), 0.0, 0.0, 0.0])
 @pytest.fixture(scope="module")
 def setup():
     scenario = load_scenario("elbow_wrist_exit")
-    plant = make_control_plant("puma560")
+    plant = get_robot("puma560").make_plant()
     frame = plant.GetFrameByName("link6")
     return scenario, plant, frame, effort_limits_of(plant)
 

@@ -26,8 +26,10 @@ from pydrake.systems.primitives import ConstantVectorSource
 
 from drake_singular.experiments import stress
 from drake_singular.laws.chang_khatib import ControllerGains
+from drake_singular.robots import get_robot
 from drake_singular.scenarios import Waypoint, load_scenario
-from drake_singular.scenarios.run import make_control_plant, run_scenario
+from drake_singular.scenarios.closed_loop import build_closed_loop
+from drake_singular.scenarios.run import run_scenario
 from drake_singular.systems.controller import SingularityController
 
 Q = np.array([0.0, 0.3, -1.2, 0.0, 0.6, 0.0])
@@ -36,7 +38,7 @@ V = np.array([0.2, -0.1, 0.3, 0.5, -0.4, 0.2])
 
 @pytest.fixture(scope="module")
 def plant():
-    return make_control_plant("puma560")
+    return get_robot("puma560").make_plant()
 
 
 def make(plant, mode="raise"):
@@ -199,7 +201,7 @@ def _bounded(case):
 
 
 def _run(scenario):
-    return stress._scenario_case(run_scenario(scenario), scenario)
+    return stress.scenario_case(run_scenario(scenario), scenario)
 
 
 @pytest.mark.slow
@@ -268,8 +270,8 @@ def test_model_error_and_faults_change_the_plant_and_stay_stable():
 def test_repeated_lock_entries_and_exits_do_not_drift():
     # Two in-out cycles of 2.5 s (the stress command runs 60 s of 5 s cycles).
     sc = stress.long_run_scenario(duration=5.0, leg=1.0, hold=0.25)
-    parts = stress.build_closed_loop(sc, log=False, window=2.5)
-    res = stress.simulate_closed_loop(parts, checkpoints=[2.5])
+    loop = build_closed_loop(sc, log_ports=None, monitor_window=2.5)
+    res = stress.simulate_closed_loop(loop, checkpoints=[2.5])
     assert res["error"] is None
     st = res["statistics"]
     assert st["steps"] == 5000 and st["nonfinite_steps"] == 0 and st["fault_steps"] == 0

@@ -30,8 +30,8 @@ from drake_singular.experiments.sweep.report import (
     percentiles,
     success_by_distance,
 )
+from drake_singular.robots import get_robot
 from drake_singular.scenarios.controllers import CONTROLLERS
-from drake_singular.scenarios.run import make_control_plant, snap_to_singularities
 from drake_singular.singularities import Puma560Singularities
 
 BASELINES = ("osc_pinv", "osc_dls", "osc_adaptive_dls", "osc_truncated", "diffik")
@@ -155,12 +155,12 @@ def test_starts_and_motions_are_placed_relative_to_the_singularity(tmp_path):
 """
     )
     cases = expand_cases(load_sweep_spec(write_spec(tmp_path, text)))
-    plant = make_control_plant("puma560")
+    plant = get_robot("puma560").make_plant()
     ctx = plant.CreateDefaultContext()
     model = Puma560Singularities(plant)
     for c in cases:
         p, name = c.params, c.params["singularity"]
-        q = snap_to_singularities(plant, c.scenario.q0, c.scenario.snap_to)
+        q = model.snap_to(c.scenario.q0, c.scenario.snap_to)
         np.testing.assert_allclose(q, p["q_start"], atol=1e-12)
         s = model.factors(q).measure_of(name)
         if p["start_exact"]:

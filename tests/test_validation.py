@@ -18,7 +18,7 @@ import pytest
 from pydrake.multibody.plant import MultibodyPlant
 
 from drake_singular.laws.chang_khatib import ControllerGains
-from drake_singular.robots import add_puma560, model_path
+from drake_singular.robots import add_puma560, get_robot, model_path
 from drake_singular.scenarios import (
     NAMED_SINGULARITIES,
     Scenario,
@@ -27,7 +27,6 @@ from drake_singular.scenarios import (
     load_scenario,
     load_scenario_file,
 )
-from drake_singular.scenarios.run import make_control_plant, operational_frame
 from drake_singular.singularities import Puma560Singularities
 from drake_singular.singularities.numeric import GenericSingularities
 from drake_singular.systems.controller import SingularityController
@@ -35,17 +34,17 @@ from drake_singular.systems.controller import SingularityController
 
 @pytest.fixture(scope="module")
 def puma():
-    return make_control_plant("puma560")
+    return get_robot("puma560").make_plant()
 
 
 @pytest.fixture(scope="module")
 def other_puma():
-    return make_control_plant("puma560")
+    return get_robot("puma560").make_plant()
 
 
 @pytest.fixture(scope="module")
 def planar():
-    return make_control_plant("planar_3r")
+    return get_robot("planar_3r").make_plant()
 
 
 def controller(plant, **kw):
@@ -174,9 +173,9 @@ def test_bad_controller_arguments_are_rejected(puma, kwargs, message):
 
 # ------------------------------------------------------------------- robots and models
 def test_unknown_robot_is_rejected():
-    known = "known: \\['puma560', 'planar_3r'\\]"
+    known = "known: puma560, planar_3r"
     with pytest.raises(ValueError, match=f"unknown robot 'kuka'; {known}"):
-        make_control_plant("kuka")
+        get_robot("kuka")
     with pytest.raises(ValueError, match="key 'robot': unknown robot 'kuka'"):
         Scenario(robot="kuka", q0=[0.0] * 6).validate()
 
@@ -332,5 +331,5 @@ def test_scenario_built_in_python_is_validated_too():
 
 
 def test_operational_frame_of_each_robot(puma, planar):
-    assert operational_frame(puma, "puma560").name() == "link6"
-    assert operational_frame(planar, "planar_3r").name() == "ee"
+    assert get_robot("puma560").operational_frame(puma).name() == "link6"
+    assert get_robot("planar_3r").operational_frame(planar).name() == "ee"

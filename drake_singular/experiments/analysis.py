@@ -1,93 +1,65 @@
-"""Singularity analysis of one configuration: ``drake-singular analyze --q …``.
+"""Singularity analysis of one configuration (``drake-singular analyze --q …``).
 
 :func:`analyze_configuration` builds the robot's plant, evaluates its task Jacobian at q
 and reports the rank, the singular values of the *scaled* task Jacobian (rows
 ``[L·ω; v]``, L the characteristic length of
-:class:`~drake_singular.singularities.numeric.GenericSingularities`, so every singular value
-is in m/s
-per rad/s) and each singularity of the robot's model (name, measure, ε, active, type,
-kind, direction):
-
-- ``puma560``: the analytic :class:`~drake_singular.singularities.Puma560Singularities`
-  at the wrist centre (origin of ``link6``), full 6-D task;
-- ``planar_3r``: the numeric :class:`~drake_singular.singularities.numeric.GenericSingularities` at
-  the origin of ``ee``, task rows (ωz, vx, vy).
+:class:`~drake_singular.singularities.numeric.GenericSingularities`, so every singular
+value is in m/s per rad/s) and each singularity of the robot's model (name, measure, ε,
+active, type, kind, direction). The model is the one of the robot's
+:class:`~drake_singular.robots.RobotSpec` (the PUMA 560's analytic
+:class:`~drake_singular.singularities.Puma560Singularities` at the wrist centre, full 6-D
+task; the planar 3R arm's numeric
+:class:`~drake_singular.singularities.numeric.GenericSingularities` at the origin of
+``ee``, task rows (ωz, vx, vy)).
 """
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import numbers
-from dataclasses import dataclass
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Callable
+from typing import Any
 
 import numpy as np
-from pydrake.multibody.plant import MultibodyPlant
 
-from drake_singular.robots import (
-    PLANAR_3R_JOINT_NAMES,
-    PUMA560_JOINT_NAMES,
-    add_planar_3r,
-    add_puma560,
-)
-from drake_singular.singularities import Puma560Singularities
+from drake_singular._json import jsonable
+from drake_singular.errors import ConfigurationError
+from drake_singular.robots import get_robot
 from drake_singular.singularities.numeric import ROW_NAMES, GenericSingularities
 
 
-@dataclass(frozen=True)
-class _Robot:
-    add: Callable
-    joints: tuple
-    frame: str
-    task_rows: tuple
-    model: str  # "analytic" or "generic"
-
-
-ROBOTS = {
-    "puma560": _Robot(add_puma560, PUMA560_JOINT_NAMES, "link6", (0, 1, 2, 3, 4, 5), "analytic"),
-    "planar_3r": _Robot(add_planar_3r, PLANAR_3R_JOINT_NAMES, "ee", (2, 3, 4), "generic"),
-}
-
-
-def parse_q(robot: str, q) -> np.ndarray:
-    """q as a float array, checked against the robot's joint count.
+def parse_q(robot: str, q: Sequence[Any]) -> np.ndarray:
+    """q (rad) as a float array, checked against the robot's joint count.
 
     Raises:
-        ValueError: unknown robot, wrong number of values, or a value that is not a
-            finite number (the message names it and its index).
+        UnknownNameError: unknown robot.
+        ConfigurationError: wrong number of values, or a value that is not a finite
+            number (the message names it and its index).
     """
-    spec = _robot(robot)
+    joints = get_robot(robot).joint_names
     if isinstance(q, (str, bytes)) or not hasattr(q, "__len__"):
-        raise ValueError(f"q must be a list of {len(spec.joints)} numbers, got {q!r}")
+        raise ConfigurationError(f"q must be a list of {len(joints)} numbers, got {q!r}")
     values = []
     for i, x in enumerate(q):
         if isinstance(x, bool) or not isinstance(x, (numbers.Real, str)):
-            raise ValueError(f"q[{i}] = {x!r} is not a number")
+            raise ConfigurationError(f"q[{i}] = {x!r} is not a number")
         try:
             f = float(x)
         except ValueError:
-            raise ValueError(f"q[{i}] = {x!r} is not a number") from None
+            raise ConfigurationError(f"q[{i}] = {x!r} is not a number") from None
         if not math.isfinite(f):
-            raise ValueError(f"q[{i}] = {x!r} is not a finite number")
+            raise ConfigurationError(f"q[{i}] = {x!r} is not a finite number")
         values.append(f)
-    if len(values) != len(spec.joints):
-        raise ValueError(
-            f"{robot} has {len(spec.joints)} joints ({', '.join(spec.joints)}), "
-            f"got {len(values)} values"
+    if len(values) != len(joints):
+        raise ConfigurationError(
+            f"{robot} has {len(joints)} joints ({', '.join(joints)}), got {len(values)} values"
         )
     return np.array(values)
 
 
-def _robot(robot: str) -> _Robot:
-    if robot not in ROBOTS:
-        raise ValueError(f"unknown robot {robot!r}; known: {', '.join(ROBOTS)}")
-    return ROBOTS[robot]
-
-
-def analyze_configuration(robot: str, q, *, json_path=None) -> dict:
+def analyze_configuration(robot: str, q: Sequence[Any], *, json_path=None) -> dict:
     """Rank, scaled singular values and singularities of ``robot`` at ``q`` (rad).
 
     Args:
@@ -102,18 +74,16 @@ def analyze_configuration(robot: str, q, *, json_path=None) -> dict:
         dicts: name, type, measure, epsilon, active, kind, direction, gradient).
 
     Raises:
-        ValueError: see :func:`parse_q`.
+        UnknownNameError, ConfigurationError: see :func:`parse_q`.
     """
-    spec = _robot(robot)
+    spec = get_robot(robot)
     qv = parse_q(robot, q)
-    plant = MultibodyPlant(0.0)
-    spec.add(plant)
-    plant.Finalize()
+    plant = spec.make_plant()
     context = plant.CreateDefaultContext()
     plant.SetPositions(context, qv)
-    frame = plant.GetFrameByName(spec.frame)
+    frame = spec.operational_frame(plant)
     generic = GenericSingularities(plant, frame, task_rows=spec.task_rows)
-    model = Puma560Singularities(plant) if spec.model == "analytic" else generic
+    model = spec.make_singularity_model(plant)
     sv = generic.singular_values(plant, context)
     L = generic.characteristic_length
     result = {
@@ -132,7 +102,7 @@ def analyze_configuration(robot: str, q, *, json_path=None) -> dict:
         "singularities": [s.as_dict() for s in model.analyze(plant, context, np.zeros(len(qv)))],
     }
     if json_path is not None:
-        Path(json_path).write_text(json.dumps(result, indent=2) + "\n")
+        Path(json_path).write_text(json.dumps(jsonable(result), indent=2, allow_nan=False) + "\n")
     return result
 
 
@@ -156,36 +126,3 @@ def format_report(result: dict) -> str:
             f"{'yes' if s['active'] else 'no':<6}  {s['type']:^4}  {s['kind']:<13} [{d}]"
         )
     return "\n".join(lines)
-
-
-def analyze_add_arguments(parser: argparse.ArgumentParser) -> None:
-    """The options of ``drake-singular analyze``."""
-    parser.add_argument(
-        "--q",
-        required=True,
-        metavar="Q1,...,Qn",
-        help="joint angles in rad, comma-separated (write --q=-0.5,... if the first is negative)",
-    )
-    parser.add_argument(
-        "--robot",
-        default="puma560",
-        metavar="ROBOT",
-        help=f"one of {', '.join(ROBOTS)} (default puma560)",
-    )
-    parser.add_argument("--json", type=Path, metavar="PATH", help="also write the result as JSON")
-
-
-def analyze_cli(args: argparse.Namespace) -> int:
-    """``drake-singular analyze``: prints the report, optionally writes JSON."""
-    from drake_singular.cli import UsageError
-
-    values = [x.strip() for x in args.q.split(",")]
-    try:
-        result = analyze_configuration(args.robot, values, json_path=None)
-    except ValueError as error:
-        raise UsageError(str(error)) from None
-    print(format_report(result))
-    if args.json is not None:
-        args.json.write_text(json.dumps(result, indent=2) + "\n")
-        print(f"wrote {args.json}")
-    return 0

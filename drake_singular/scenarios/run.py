@@ -1,216 +1,37 @@
-"""Running scenarios: the Drake Diagram, the simulation, the metrics and the log."""
+"""Running a scenario: the simulation of its closed loop, the metrics, criteria and log.
+
+:func:`run_scenario` builds the scenario's closed loop
+(:func:`~drake_singular.scenarios.closed_loop.build_closed_loop`), simulates it and
+returns a :class:`ScenarioResult`: the log (:func:`collect_log`), the metrics
+(:func:`compute_metrics`, SI units) and the verdict against the scenario's criteria
+(:func:`check_criteria`).
+"""
 
 from __future__ import annotations
 
-import math
+import dataclasses
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
-from pydrake.multibody.plant import MultibodyPlant
-from pydrake.multibody.tree import SpatialInertia, UnitInertia
-from pydrake.systems.analysis import Simulator
-from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import LogVectorOutput
-from pydrake.trajectories import PiecewisePose
+from pydrake.systems.framework import Context, EventStatus
 
-from drake_singular.robots import add_planar_3r, add_puma560, elbow_posture_sign
-from drake_singular.scenarios import Scenario, load_scenario
-from drake_singular.scenarios.controllers import CONTROLLERS
-from drake_singular.singularities import ROTATIONAL, Puma560Singularities
-from drake_singular.systems.controller import effort_limits_of
-from drake_singular.systems.disturbances import StateNoise
-from drake_singular.systems.trajectory import PoseTrajectorySource, smooth_pose_trajectory
+from drake_singular.robots import elbow_posture_sign
+from drake_singular.scenarios.closed_loop import ClosedLoop, build_closed_loop
+from drake_singular.scenarios.schema import Scenario, load_scenario
 
-# -- robots ------------------------------------------------------------------------------
-
-
-def make_control_plant(robot: str) -> MultibodyPlant:
-    """The controller's model: a continuous, frictionless, finalized plant of the arm."""
-    plant = MultibodyPlant(0.0)
-    _add_robot(plant, robot, friction=False)
-    plant.Finalize()
-    return plant
-
-
-def _add_robot(plant, robot, friction=False):
-    if robot == "puma560":
-        return add_puma560(plant, friction=friction)
-    if robot == "planar_3r":
-        return add_planar_3r(plant)
-    raise ValueError(f"unknown robot {robot!r}; known: ['puma560', 'planar_3r']")
-
-
-def operational_frame(plant: MultibodyPlant, robot: str):
-    """The operational frame: the PUMA's wrist centre (link6 origin), the 3R's tip."""
-    return plant.GetFrameByName("link6" if robot == "puma560" else "ee")
-
-
-def snap_to_singularities(plant, q0, names) -> np.ndarray:
-    """Moves q0 to the nearest configuration where the named PUMA measures are 0
-    (:meth:`~drake_singular.singularities.Puma560Singularities.snap_to`)."""
-    q = np.array(q0, dtype=float)
-    if not names:
-        return q
-    return Puma560Singularities(plant).snap_to(q, names)
-
-
-# -- trajectories -----------------------------------------------------------------------
-
-
-def build_trajectory(scenario: Scenario, control_plant, q0) -> PiecewisePose:
-    """The desired pose trajectory of the operational point from the waypoints."""
-    ctx = control_plant.CreateDefaultContext()
-    control_plant.SetPositions(ctx, q0)
-    frame = operational_frame(control_plant, scenario.robot)
-    X0 = control_plant.CalcRelativeTransform(ctx, control_plant.world_frame(), frame)
-    sings = {}
-    model = None
-    if scenario.robot == "puma560":
-        model = Puma560Singularities(control_plant)
-        sings = {s.name: s for s in model.analyze(control_plant, ctx, np.zeros(6))}
-    times, poses = [0.0], [X0]
-    for i, w in enumerate(scenario.waypoints):
-        p = X0.translation() + np.asarray(w.offset, float)
-        R = X0.rotation()
-        if w.along is not None:
-            if w.along not in sings or sings[w.along].kind == ROTATIONAL:
-                raise ValueError(
-                    f"waypoints[{i}].along: {w.along!r} is not a translational singularity "
-                    f"of {scenario.robot}; known: "
-                    f"{[k for k, s in sings.items() if s.kind != 'rotational']}"
-                )
-            u = sings[w.along].axis
-            distance = w.distance
-            if w.until_singular:
-                if w.along != "elbow":
-                    raise ValueError(f"waypoints[{i}].until_singular is supported for 'elbow' only")
-                o1 = model._o1
-                reach = math.sqrt((model.a2 + model.l3) ** 2 + model.d3**2)
-                distance = reach - float(np.linalg.norm(X0.translation() - o1))
-            p = p + distance * u
-        if w.rotate_about is not None or w.axis is not None:
-            if w.axis is not None:
-                axis = np.asarray(w.axis, float)
-                axis = axis / np.linalg.norm(axis)
-            else:
-                if w.rotate_about not in sings or sings[w.rotate_about].kind != ROTATIONAL:
-                    raise ValueError(
-                        f"waypoints[{i}].rotate_about: {w.rotate_about!r} is not a rotational "
-                        f"singularity of {scenario.robot}"
-                    )
-                axis = sings[w.rotate_about].axis
-            from pydrake.common.eigen_geometry import AngleAxis
-
-            R = RotationMatrix(AngleAxis(w.angle, axis)) @ R
-        if w.position is not None:
-            p = np.asarray(w.position, float)
-        if w.rpy is not None:
-            R = RotationMatrix(RollPitchYaw(w.rpy))
-        times.append(w.time)
-        poses.append(RigidTransform(R, p))
-    if len(poses) == 1:
-        times.append(scenario.duration)
-        poses.append(X0)
-    return smooth_pose_trajectory(times, poses)
-
-
-# -- systems used by scenarios ---------------------------------------------------------
-
-
-# -- running -----------------------------------------------------------------------------
+Progress = Callable[[float, float], None]
 
 
 @dataclass
 class ScenarioResult:
+    """A run's metrics (SI units), its log (arrays, see :func:`collect_log`) and verdict."""
+
     metrics: dict
     log: dict
     passed: bool
     failures: list
-
-
-def build_scenario_diagram(scenario: Scenario, controller: str = "singularity"):
-    """Builds plant + controller + trajectory source + loggers for ``scenario``.
-
-    Returns a dict with the diagram and its parts.
-    """
-    if controller not in CONTROLLERS:
-        raise ValueError(f"unknown controller {controller!r}; known: {sorted(CONTROLLERS)}")
-    builder = DiagramBuilder()
-    plant = builder.AddSystem(MultibodyPlant(scenario.time_step))
-    plant.set_name("plant")
-    instance = _add_robot(plant, scenario.robot, friction=scenario.friction)
-    if scenario.payload_kg > 0:
-        flange = plant.GetBodyByName("link6" if scenario.robot == "puma560" else "ee")
-        # A 1 kg class payload: a 5 cm-radius solid sphere 5 cm beyond the wrist centre.
-        body = plant.AddRigidBody(
-            "payload",
-            instance,
-            SpatialInertia(scenario.payload_kg, np.zeros(3), UnitInertia.SolidSphere(0.05)),
-        )
-        plant.WeldFrames(flange.body_frame(), body.body_frame(), RigidTransform([0, 0, 0.05]))
-    plant.Finalize()
-    control_plant = make_control_plant(scenario.robot)
-    frame = operational_frame(control_plant, scenario.robot)
-    q0 = (
-        snap_to_singularities(control_plant, scenario.q0, scenario.snap_to)
-        if (scenario.robot == "puma560")
-        else np.asarray(scenario.q0, float)
-    )
-    trajectory = build_trajectory(scenario, control_plant, q0)
-    limits = effort_limits_of(control_plant) * scenario.torque_limit_scale
-    ctrl = builder.AddSystem(CONTROLLERS[controller](control_plant, frame, scenario, limits))
-    ctrl.set_name(f"{controller}_controller")
-    source = builder.AddSystem(PoseTrajectorySource(trajectory))
-    source.set_name("trajectory")
-    state_port = plant.get_state_output_port(instance)
-    if scenario.q_noise_rad > 0 or scenario.v_noise_rad_s > 0:
-        noise = builder.AddSystem(
-            StateNoise(
-                plant.num_positions(),
-                plant.num_velocities(),
-                scenario.q_noise_rad,
-                scenario.v_noise_rad_s,
-                scenario.time_step,
-                scenario.seed,
-            )
-        )
-        noise.set_name("sensor_noise")
-        builder.Connect(state_port, noise.get_input_port(0))
-        state_port = noise.GetOutputPort("noisy_state")
-    builder.Connect(state_port, ctrl.GetInputPort("estimated_state"))
-    builder.Connect(ctrl.GetOutputPort("actuation"), plant.get_actuation_input_port(instance))
-    builder.Connect(source.GetOutputPort("X_WE"), ctrl.GetInputPort("X_WE_desired"))
-    builder.Connect(source.GetOutputPort("V_WE"), ctrl.GetInputPort("V_WE_desired"))
-    builder.Connect(source.GetOutputPort("A_WE"), ctrl.GetInputPort("A_WE_desired"))
-    loggers = {"state": LogVectorOutput(plant.get_state_output_port(instance), builder, 0.0)}
-    for port in (
-        "actuation",
-        "singularity_measures",
-        "singularity_active",
-        "singular_directions",
-        "task_error",
-        "actuation_clipped",
-    ):
-        loggers[port] = LogVectorOutput(ctrl.GetOutputPort(port), builder, 0.0)
-    for lg_name, lg in loggers.items():
-        lg.set_name(f"log_{lg_name}")
-    diagram = builder.Build()
-    diagram.set_name(f"scenario_{scenario.name}")
-    return {
-        "diagram": diagram,
-        "plant": plant,
-        "control_plant": control_plant,
-        "controller": ctrl,
-        "source": source,
-        "trajectory": trajectory,
-        "loggers": loggers,
-        "q0": q0,
-        "instance": instance,
-        "limits": limits,
-        "frame": frame,
-    }
 
 
 def run_scenario(
@@ -218,42 +39,30 @@ def run_scenario(
     *,
     controller: str = "singularity",
     posture: str | None = None,
-    progress=None,
+    progress: Progress | None = None,
 ) -> ScenarioResult:
     """Simulates a scenario (name, YAML path or Scenario) and returns metrics and log.
 
     Args:
         scenario: built-in name, path of a YAML file, or a Scenario.
-        controller: a key of CONTROLLERS.
+        controller: a key of :data:`~drake_singular.scenarios.controllers.CONTROLLERS`.
         posture: overrides the scenario's posture (``up``/``down``).
         progress: optional callable(sim_time_s, duration_s) called about 20 times a
             simulated second.
+
+    A run whose plant state becomes non-finite (a diverging baseline) stops there and
+    is reported with ``metrics["nan"] = True``, not raised.
     """
     scenario = load_scenario(scenario)
     if posture is not None:
-        scenario = _replace(scenario, posture=posture)
+        scenario = dataclasses.replace(scenario, posture=posture)
         scenario.validate()
-    parts = build_scenario_diagram(scenario, controller)
-    diagram, plant = parts["diagram"], parts["plant"]
-    simulator = Simulator(diagram)
-    root = simulator.get_mutable_context()
-    plant.SetPositions(plant.GetMyMutableContextFromRoot(root), parts["instance"], parts["q0"])
-    simulator.Initialize()
+    loop = build_closed_loop(scenario, controller=controller)
+    simulator = loop.make_simulator()
     if progress is not None:
-        from pydrake.systems.framework import EventStatus
-
-        last = [-1.0]
-
-        def monitor(context):
-            t = context.get_time()
-            if t - last[0] >= 0.05 or t >= scenario.duration:
-                last[0] = t
-                progress(t, scenario.duration)
-            return EventStatus.Succeeded()
-
         # A monitor, not chunked AdvanceTo calls: each AdvanceTo end publishes again,
         # which would log a second sample at the same time.
-        simulator.set_monitor(monitor)
+        simulator.set_monitor(_progress_monitor(progress, scenario.duration))
     wall0 = time.perf_counter()
     nan_abort = False
     try:
@@ -264,7 +73,7 @@ def run_scenario(
         if not nan_abort:
             raise
     wall = time.perf_counter() - wall0
-    log = _collect_log(scenario, parts, root, controller)
+    log = collect_log(loop, simulator.get_context())
     metrics = compute_metrics(log, scenario)
     metrics["sim_time_s"] = float(log["t"][-1]) if len(log["t"]) else 0.0
     metrics["wall_time_s"] = wall
@@ -277,16 +86,31 @@ def run_scenario(
     return ScenarioResult(metrics=metrics, log=log, passed=passed, failures=failures)
 
 
-def _replace(scenario, **kw):
-    import dataclasses
+def _progress_monitor(progress: Progress, duration: float):
+    last = [-1.0]
 
-    return dataclasses.replace(scenario, **kw)
+    def monitor(context: Context) -> EventStatus:
+        t = context.get_time()
+        if t - last[0] >= 0.05 or t >= duration:
+            last[0] = t
+            progress(t, duration)
+        return EventStatus.Succeeded()
+
+    return monitor
 
 
-def _collect_log(scenario, parts, root, controller_name) -> dict:
-    cp = parts["control_plant"]
-    ctrl = parts["controller"]
-    logs = {k: lg.FindLog(root) for k, lg in parts["loggers"].items()}
+def collect_log(loop: ClosedLoop, root: Context) -> dict:
+    """The log of a run of ``loop`` (root context ``root``): arrays over the N samples.
+
+    Keys: ``t`` (s); ``q``, ``v`` (rad, rad/s); ``tau`` (N·m, per velocity); the
+    operational point's ``p_WE``/``R_WE`` and desired ``p_WE_desired``/``R_WE_desired``
+    (m, rotation matrices, W); ``measures``, ``active`` (N×k), ``directions`` (N×k×6),
+    ``task_error`` (N×6), ``clipped`` (N×n, 1 where clipped); ``measure_names``,
+    ``epsilons``, ``effort_limits``, and the strings ``robot``, ``scenario``,
+    ``controller``, ``posture``. Controller outputs are aligned to the state samples.
+    """
+    cp, ctrl, scenario = loop.control_plant, loop.controller, loop.scenario
+    logs = {k: lg.FindLog(root) for k, lg in loop.loggers.items()}
     t = logs["state"].sample_times()
     x = logs["state"].data().T
     nq = cp.num_positions()
@@ -294,21 +118,43 @@ def _collect_log(scenario, parts, root, controller_name) -> dict:
 
     def aligned(name):
         lg = logs[name]
-        d = lg.data().T
-        ts = lg.sample_times()
-        idx = np.clip(np.searchsorted(ts, t - 1e-9), 0, len(ts) - 1)
-        return d[idx]
+        idx = np.clip(np.searchsorted(lg.sample_times(), t - 1e-9), 0, lg.num_samples() - 1)
+        return lg.data().T[idx]
 
     B = cp.MakeActuationMatrix()
-    tau = aligned("actuation") @ B.T
-    traj = parts["trajectory"]
+    p_WE, R_WE, p_d, R_d = _poses(loop, q, t)
+    k = len(ctrl.singularity_names())
+    return {
+        "t": t,
+        "q": q,
+        "v": v,
+        "tau": aligned("actuation") @ B.T,
+        "p_WE_desired": p_d,
+        "R_WE_desired": R_d,
+        "p_WE": p_WE,
+        "R_WE": R_WE,
+        "measures": aligned("singularity_measures"),
+        "active": aligned("singularity_active"),
+        "directions": aligned("singular_directions").reshape(len(t), k, 6),
+        "task_error": aligned("task_error"),
+        "clipped": aligned("actuation_clipped") @ B.T,
+        "measure_names": np.array(ctrl.singularity_names()),
+        "epsilons": ctrl.epsilons(),
+        "effort_limits": loop.effort_limits,
+        "robot": np.array(scenario.robot),
+        "scenario": np.array(scenario.name),
+        "controller": np.array(loop.controller_kind),
+        "posture": np.array(scenario.posture),
+    }
+
+
+def _poses(loop: ClosedLoop, q: np.ndarray, t: np.ndarray):
+    """(p_WE, R_WE, p_WE_desired, R_WE_desired) at each sample (m, rotation matrices)."""
+    cp, traj, frame = loop.control_plant, loop.trajectory, loop.frame
     ctx = cp.CreateDefaultContext()
-    frame = parts["frame"]
     N = len(t)
-    p_WE = np.zeros((N, 3))
-    R_WE = np.zeros((N, 3, 3))
-    p_d = np.zeros((N, 3))
-    R_d = np.zeros((N, 3, 3))
+    p_WE, R_WE = np.zeros((N, 3)), np.zeros((N, 3, 3))
+    p_d, R_d = np.zeros((N, 3)), np.zeros((N, 3, 3))
     t_end = traj.end_time()
     for i in range(N):
         cp.SetPositions(ctx, q[i])
@@ -318,29 +164,7 @@ def _collect_log(scenario, parts, root, controller_name) -> dict:
         Xd = traj.GetPose(min(t[i], t_end))
         p_d[i] = Xd.translation()
         R_d[i] = Xd.rotation().matrix()
-    k = len(ctrl.singularity_names())
-    return {
-        "t": t,
-        "q": q,
-        "v": v,
-        "tau": tau,
-        "p_WE_desired": p_d,
-        "R_WE_desired": R_d,
-        "p_WE": p_WE,
-        "R_WE": R_WE,
-        "measures": aligned("singularity_measures"),
-        "active": aligned("singularity_active"),
-        "directions": aligned("singular_directions").reshape(N, k, 6),
-        "task_error": aligned("task_error"),
-        "clipped": aligned("actuation_clipped") @ B.T,
-        "measure_names": np.array(ctrl.singularity_names()),
-        "epsilons": ctrl.epsilons(),
-        "effort_limits": parts["limits"],
-        "robot": np.array(scenario.robot),
-        "scenario": np.array(scenario.name),
-        "controller": np.array(controller_name),
-        "posture": np.array(scenario.posture),
-    }
+    return p_WE, R_WE, p_d, R_d
 
 
 def compute_metrics(log: dict, scenario: Scenario | None = None) -> dict:
@@ -424,4 +248,5 @@ def check_criteria(metrics: dict, scenario: Scenario) -> tuple[bool, list]:
 
 
 def save_log(log: dict, path) -> None:
+    """Writes ``log`` (arrays) to ``path`` as a compressed ``.npz``."""
     np.savez_compressed(path, **log)

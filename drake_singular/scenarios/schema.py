@@ -24,17 +24,18 @@ from pathlib import Path
 import yaml
 from pydrake.common.yaml import yaml_load, yaml_load_typed
 
+from drake_singular.errors import ScenarioError, UnknownNameError
 from drake_singular.laws.chang_khatib import ControllerGains
+from drake_singular.robots import ROBOTS as _ROBOT_SPECS
+from drake_singular.singularities import ROTATIONAL, TRANSLATIONAL
 
-ROBOTS = ("puma560", "planar_3r")
+#: The robot names a scenario may use (the keys of :data:`drake_singular.robots.ROBOTS`).
+ROBOTS = tuple(_ROBOT_SPECS)
 
 #: The singularities a scenario of each robot may name (snap_to, along, rotate_about,
-#: epsilons, criteria), with their kind: the PUMA's analytic model. The planar 3R uses
-#: the numeric model, whose singularities have no fixed names to script.
-NAMED_SINGULARITIES = {
-    "puma560": {"elbow": "translational", "overhead": "translational", "wrist": "rotational"},
-    "planar_3r": {},
-}
+#: epsilons, criteria), with their kind: each RobotSpec's ``singularity_kinds`` (the
+#: planar 3R's numeric model has no fixed names to script).
+NAMED_SINGULARITIES = {name: dict(r.singularity_kinds) for name, r in _ROBOT_SPECS.items()}
 
 
 def _resolve_field_types(cls) -> None:
@@ -136,14 +137,18 @@ class Scenario:
     criteria: Criteria = dataclasses.field(default_factory=Criteria)
 
     def validate(self, where: str = "scenario") -> "Scenario":
-        """Raises ValueError naming the key (and ``where``, e.g. the file) if impossible."""
+        """Raises ScenarioError naming the key (and ``where``, e.g. the file) if impossible.
 
-        def bad(key, msg):
-            raise ValueError(f"{where}: key '{key}': {msg}")
+        Checked in this order (the first problem is reported): robot and q0, duration,
+        time step, posture, snap_to, waypoints, plant faults, εᵢ, criteria, gains.
+        """
 
-        if self.robot not in ROBOTS:
+        def bad(key, msg) -> typing.NoReturn:
+            raise ScenarioError(f"{where}: key '{key}': {msg}")
+
+        if self.robot not in _ROBOT_SPECS:
             bad("robot", f"unknown robot {self.robot!r}; known: {list(ROBOTS)}")
-        n = {"puma560": 6, "planar_3r": 3}[self.robot]
+        n = _ROBOT_SPECS[self.robot].num_joints
         if len(self.q0) != n:
             bad("q0", f"{self.robot} has {n} joints, got {len(self.q0)} values")
         if not all(math.isfinite(x) for x in self.q0):
@@ -155,8 +160,6 @@ class Scenario:
         if self.posture not in ("up", "down", "+", "-"):
             bad("posture", f"must be up, down, + or -, got {self.posture!r}")
         named = NAMED_SINGULARITIES[self.robot]
-        translational = [k for k, kind in named.items() if kind == "translational"]
-        rotational = [k for k, kind in named.items() if kind == "rotational"]
         for i, name in enumerate(self.snap_to):
             if name not in named:
                 bad(
@@ -165,71 +168,12 @@ class Scenario:
                 )
         last = 0.0
         for i, w in enumerate(self.waypoints):
-            key = f"waypoints[{i}]"
-            if not (math.isfinite(w.time) and w.time > last):
-                bad(f"{key}.time", f"times must increase from > 0, got {w.time} after {last}")
+            _check_waypoint(bad, self.robot, named, f"waypoints[{i}]", w, last)
             last = w.time
-            if len(w.offset) != 3:
-                bad(f"{key}.offset", f"needs 3 values (m), got {w.offset}")
-            for k3 in ("position", "rpy", "axis"):
-                val = getattr(w, k3)
-                if val is not None and (len(val) != 3 or not all(math.isfinite(x) for x in val)):
-                    bad(f"{key}.{k3}", f"needs 3 finite values, got {val}")
-            if w.until_singular and w.along is None:
-                bad(f"{key}.until_singular", "needs 'along' (the singularity to move to)")
-            if w.along is not None and w.along not in translational:
-                bad(
-                    f"{key}.along",
-                    f"{w.along!r} is not a translational singularity of "
-                    f"{self.robot}; known: {translational}",
-                )
-            if w.until_singular and w.along != "elbow":
-                bad(f"{key}.until_singular", f"supported for along: elbow only, got {w.along!r}")
-            if w.rotate_about is not None and w.axis is None and w.rotate_about not in rotational:
-                bad(
-                    f"{key}.rotate_about",
-                    f"{w.rotate_about!r} is not a rotational singularity "
-                    f"of {self.robot}; known: {rotational}",
-                )
-            if w.axis is not None and not math.hypot(*w.axis) > 1e-9:
-                bad(f"{key}.axis", f"must be a non-zero vector, got {w.axis}")
-            for k1 in ("distance", "angle"):
-                if not math.isfinite(getattr(w, k1)):
-                    bad(f"{key}.{k1}", f"must be finite, got {getattr(w, k1)}")
         if self.waypoints and self.duration < last:
             bad("duration", f"{self.duration} s is before the last waypoint ({last} s)")
-        for k1 in ("payload_kg", "q_noise_rad", "v_noise_rad_s"):
-            val = getattr(self, k1)
-            if not (math.isfinite(val) and val >= 0):
-                bad(k1, f"must be >= 0, got {val}")
-        if not (math.isfinite(self.torque_limit_scale) and self.torque_limit_scale > 0):
-            bad("torque_limit_scale", f"must be > 0, got {self.torque_limit_scale}")
-        for key, val in self.epsilons.items():
-            if key not in named:
-                bad(
-                    f"epsilons.{key}",
-                    f"{self.robot} has no singularity {key!r} with an "
-                    f"epsilon to set; known: {list(named)}",
-                )
-            if not (math.isfinite(val) and val > 0):
-                bad(f"epsilons.{key}", f"must be > 0, got {val}")
-        c = self.criteria
-        for f in dataclasses.fields(Criteria):
-            val = getattr(c, f.name)
-            if isinstance(val, float) and not val >= 0:
-                bad(f"criteria.{f.name}", f"must be >= 0 or null, got {val}")
-        for key, val in c.final_abs_measure.items():
-            if key not in named or not val >= 0:
-                bad(
-                    f"criteria.final_abs_measure.{key}",
-                    f"needs a singularity of {self.robot} ({list(named)}) and a bound >= 0",
-                )
-        for i, key in enumerate(c.final_sign_matches_posture):
-            if key not in named:
-                bad(
-                    f"criteria.final_sign_matches_posture[{i}]",
-                    f"{self.robot} has no singularity {key!r}; known: {list(named)}",
-                )
+        _check_faults_and_epsilons(bad, self, named)
+        _check_criteria(bad, self.robot, named, self.criteria)
         try:
             self.gains.validate()
         except ValueError as e:
@@ -237,7 +181,79 @@ class Scenario:
         return self
 
 
+def _check_waypoint(bad, robot: str, named: dict, key: str, w: Waypoint, last: float) -> None:
+    """Waypoint ``key`` (after one at ``last`` s) of a scenario of ``robot``."""
+    translational = [k for k, kind in named.items() if kind == TRANSLATIONAL]
+    rotational = [k for k, kind in named.items() if kind == ROTATIONAL]
+    if not (math.isfinite(w.time) and w.time > last):
+        bad(f"{key}.time", f"times must increase from > 0, got {w.time} after {last}")
+    if len(w.offset) != 3:
+        bad(f"{key}.offset", f"needs 3 values (m), got {w.offset}")
+    for k3 in ("position", "rpy", "axis"):
+        val = getattr(w, k3)
+        if val is not None and (len(val) != 3 or not all(math.isfinite(x) for x in val)):
+            bad(f"{key}.{k3}", f"needs 3 finite values, got {val}")
+    if w.until_singular and w.along is None:
+        bad(f"{key}.until_singular", "needs 'along' (the singularity to move to)")
+    if w.along is not None and w.along not in translational:
+        bad(
+            f"{key}.along",
+            f"{w.along!r} is not a translational singularity of {robot}; known: {translational}",
+        )
+    if w.until_singular and w.along != "elbow":
+        bad(f"{key}.until_singular", f"supported for along: elbow only, got {w.along!r}")
+    if w.rotate_about is not None and w.axis is None and w.rotate_about not in rotational:
+        bad(
+            f"{key}.rotate_about",
+            f"{w.rotate_about!r} is not a rotational singularity of {robot}; known: {rotational}",
+        )
+    if w.axis is not None and not math.hypot(*w.axis) > 1e-9:
+        bad(f"{key}.axis", f"must be a non-zero vector, got {w.axis}")
+    for k1 in ("distance", "angle"):
+        if not math.isfinite(getattr(w, k1)):
+            bad(f"{key}.{k1}", f"must be finite, got {getattr(w, k1)}")
+
+
+def _check_faults_and_epsilons(bad, scenario: Scenario, named: dict) -> None:
+    for k1 in ("payload_kg", "q_noise_rad", "v_noise_rad_s"):
+        val = getattr(scenario, k1)
+        if not (math.isfinite(val) and val >= 0):
+            bad(k1, f"must be >= 0, got {val}")
+    scale = scenario.torque_limit_scale
+    if not (math.isfinite(scale) and scale > 0):
+        bad("torque_limit_scale", f"must be > 0, got {scale}")
+    for key, val in scenario.epsilons.items():
+        if key not in named:
+            bad(
+                f"epsilons.{key}",
+                f"{scenario.robot} has no singularity {key!r} with an "
+                f"epsilon to set; known: {list(named)}",
+            )
+        if not (math.isfinite(val) and val > 0):
+            bad(f"epsilons.{key}", f"must be > 0, got {val}")
+
+
+def _check_criteria(bad, robot: str, named: dict, c: Criteria) -> None:
+    for f in dataclasses.fields(Criteria):
+        val = getattr(c, f.name)
+        if isinstance(val, float) and not val >= 0:
+            bad(f"criteria.{f.name}", f"must be >= 0 or null, got {val}")
+    for key, val in c.final_abs_measure.items():
+        if key not in named or not val >= 0:
+            bad(
+                f"criteria.final_abs_measure.{key}",
+                f"needs a singularity of {robot} ({list(named)}) and a bound >= 0",
+            )
+    for i, key in enumerate(c.final_sign_matches_posture):
+        if key not in named:
+            bad(
+                f"criteria.final_sign_matches_posture[{i}]",
+                f"{robot} has no singularity {key!r}; known: {list(named)}",
+            )
+
+
 def scenarios_dir() -> Path:
+    """The folder of the built-in scenario files."""
     return Path(str(resources.files("drake_singular.scenarios") / "data"))
 
 
@@ -257,13 +273,13 @@ def load_scenario_file(path) -> Scenario:
     try:
         raw = yaml_load(filename=str(path))
     except yaml.YAMLError as e:
-        raise ValueError(f"{path}: not valid YAML: {e}") from None
+        raise ScenarioError(f"{path}: not valid YAML: {e}") from None
     try:
         scenario = yaml_load_typed(schema=Scenario, filename=str(path))
     except Exception as e:  # Drake raises RuntimeError, TypeError, AssertionError, ...
         key = _first_bad_key(raw)
         where = f"{path}: key '{key}'" if key else f"{path}"
-        raise ValueError(f"{where}: {type(e).__name__}: {e}") from None
+        raise ScenarioError(f"{where}: {type(e).__name__}: {e}") from None
     return scenario.validate(where=str(path))
 
 
@@ -303,7 +319,13 @@ def _first_bad_key(raw) -> "str | None":
 
 
 def load_scenario(name_or_path) -> Scenario:
-    """A built-in scenario by name, or a scenario file by path."""
+    """A built-in scenario by name, or a scenario file by path (a Scenario is validated).
+
+    Raises:
+        UnknownNameError: no built-in scenario of that name.
+        FileNotFoundError: no such file.
+        ScenarioError: an invalid scenario (the message names the file and the key).
+    """
     if isinstance(name_or_path, Scenario):
         return name_or_path.validate()
     text = str(name_or_path)
@@ -312,5 +334,5 @@ def load_scenario(name_or_path) -> Scenario:
     path = scenarios_dir() / f"{text}.yaml"
     if not path.is_file():
         known = sorted(p.stem for p in scenarios_dir().glob("*.yaml"))
-        raise ValueError(f"unknown scenario {text!r}; known: {known}")
+        raise UnknownNameError("scenario", text, known)
     return load_scenario_file(path)

@@ -39,7 +39,7 @@ from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
 from pydrake.systems.framework import DiagramBuilder
 
-from drake_singular.robots import add_planar_3r, add_puma560
+from drake_singular.robots import PLANAR_TASK_ROWS, RobotSpec, get_robot
 
 __all__ = ["write_replay_html", "check_self_contained", "REPLAY_PREFIX", "VISUALIZER_PREFIX"]
 
@@ -48,7 +48,6 @@ REPLAY_PREFIX = "/replay"
 #: MeshcatVisualizer prefix: the robot's links appear as /drake/visualizer/<model>/<body>.
 VISUALIZER_PREFIX = "visualizer"
 
-_ROBOTS = {"puma560": add_puma560, "planar_3r": add_planar_3r}
 _REQUIRED = ("t", "q", "robot")
 
 _DESIRED_RGBA = Rgba(0.15, 0.65, 0.25, 1.0)
@@ -139,12 +138,12 @@ def _add_arrow(meshcat: Meshcat, path: str, rgba: Rgba, *, rotational: bool) -> 
         meshcat.SetLine(f"{path}/ring", np.asfortranarray(ring), 2.0, rgba)
 
 
-def _frame_camera(meshcat: Meshcat, robot: str, points: np.ndarray) -> None:
+def _frame_camera(meshcat: Meshcat, robot: RobotSpec, points: np.ndarray) -> None:
     """Points the camera at ``points`` (world, m): every body origin over the replay
     and the operational-point paths."""
     lo, hi = points.min(axis=0), points.max(axis=0)
-    if robot == "planar_3r":
-        # The 3R arm moves in the horizontal plane: look straight down at it.
+    if tuple(robot.task_rows) == PLANAR_TASK_ROWS:
+        # An arm moving in the horizontal plane: look straight down at it.
         centre = 0.5 * (lo + hi)
         half = 0.55 * max(float(np.max(hi[:2] - lo[:2])), 0.5) + 0.15
         meshcat.Set2dRenderMode(
@@ -170,7 +169,7 @@ def write_replay_html(
 
     Args:
         log: the simulation log (see the module docstring); ``log["robot"]`` names
-            the robot, ``"puma560"`` or ``"planar_3r"``.
+            the robot, a key of :data:`drake_singular.robots.ROBOTS`.
         path: the HTML file to write (its directory must exist).
         fps: frames per second of the recording; the log is linearly interpolated
             in time at these frames.
@@ -187,79 +186,129 @@ def write_replay_html(
     _check_log(log)
     if not fps > 0:
         raise ValueError(f"fps must be positive, got {fps}")
-    robot = _text(log["robot"])
-    if robot not in _ROBOTS:
-        raise ValueError(f"unknown robot {robot!r}; expected one of {sorted(_ROBOTS)}")
+    robot = get_robot(_text(log["robot"]))
     t = np.asarray(log["t"], dtype=float).ravel()
     q = np.asarray(log["q"], dtype=float)
     if q.ndim != 2 or q.shape[0] != t.size or t.size == 0:
         raise ValueError(f"q must be (N, n) with N = len(t) = {t.size}, got {q.shape}")
-
     if meshcat is None:
         meshcat = Meshcat(MeshcatParams(host="localhost", port=0))
     meshcat.Delete()
     meshcat.DeleteRecording()
-
-    builder = DiagramBuilder()
-    plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step=0.0)
-    plant.set_name("plant")
-    scene_graph.set_name("scene_graph")
-    instance = _ROBOTS[robot](plant)
-    plant.Finalize()
-    if q.shape[1] != plant.num_positions():
+    scene = _Scene(robot, meshcat, fps)
+    if q.shape[1] != scene.plant.num_positions():
         raise ValueError(
-            f"q has {q.shape[1]} columns but {robot} has {plant.num_positions()} positions"
+            f"q has {q.shape[1]} columns but {robot.name} has {scene.plant.num_positions()} "
+            "positions"
         )
-    visualizer = MeshcatVisualizer.AddToBuilder(
-        builder,
-        scene_graph,
-        meshcat,
-        MeshcatVisualizerParams(
-            publish_period=1.0 / fps, role=Role.kIllustration, prefix=VISUALIZER_PREFIX
-        ),
-    )
-    visualizer.set_name("meshcat_visualizer")
-    diagram = builder.Build()
-    diagram.set_name(f"{robot}_replay")
-    context = diagram.CreateDefaultContext()
-    plant_context = plant.GetMyMutableContextFromRoot(context)
-
     # Frame k is shown at time k/fps after the log's first sample.
-    duration = float(t[-1] - t[0])
-    n_frames = int(np.floor(duration * fps + 1e-9)) + 1
+    n_frames = int(np.floor(float(t[-1] - t[0]) * fps + 1e-9)) + 1
     frame_t = t[0] + np.arange(n_frames) / fps
-    frame_q = _interp_rows(frame_t, t, q)
-    # MeshcatAnimation files a time under frame floor(time·fps); nudge each time
-    # inside its frame so that rounding (e.g. 7/30·30 = 6.999…) cannot drop one.
-    recording_t = (np.arange(n_frames) + 1e-6) / fps
+    markers = _Markers(meshcat, log, t, frame_t)
+    body_origins = scene.record(_interp_rows(frame_t, t, q), markers)
+    scene_points = [body_origins] + [
+        p for p in (markers.p_actual, markers.p_desired) if p is not None
+    ]
+    _frame_camera(meshcat, robot, np.vstack(scene_points))
+    scene.publish_recording()
+    path = Path(path)
+    path.write_text(meshcat.StaticHtml(), encoding="utf-8")
+    return path
 
-    keys = set(log.keys())
-    p_actual = np.asarray(log["p_WE"], dtype=float) if "p_WE" in keys else None
-    p_desired = np.asarray(log["p_WE_desired"], dtype=float) if "p_WE_desired" in keys else None
-    for name, points, rgba in (
-        ("desired_path", p_desired, _DESIRED_RGBA),
-        ("actual_path", p_actual, _ACTUAL_RGBA),
-    ):
-        if points is not None:
-            vertices = np.asfortranarray(_decimate(points).T)
-            meshcat.SetLine(f"{REPLAY_PREFIX}/{name}", vertices, 3.0, rgba)
-    if p_desired is not None:
-        meshcat.SetObject(f"{REPLAY_PREFIX}/desired_point", Sphere(0.015), _DESIRED_RGBA)
-        frame_p_desired = _interp_rows(frame_t, t, p_desired)
 
-    arrows = []  # (path, frame directions (F, 3), frame visibility (F,) bool)
-    if p_actual is not None and {"directions", "active"} <= keys:
+class _Scene:
+    """The robot in a MultibodyPlant + SceneGraph + MeshcatVisualizer Diagram (never
+    simulated), re-posed frame by frame into the visualizer's recording."""
+
+    def __init__(self, robot: RobotSpec, meshcat: Meshcat, fps: float):
+        builder = DiagramBuilder()
+        plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step=0.0)
+        plant.set_name("plant")
+        scene_graph.set_name("scene_graph")
+        self.instance = robot.add(plant)
+        plant.Finalize()
+        self.plant, self.fps = plant, fps
+        self.visualizer = MeshcatVisualizer.AddToBuilder(
+            builder,
+            scene_graph,
+            meshcat,
+            MeshcatVisualizerParams(
+                publish_period=1.0 / fps, role=Role.kIllustration, prefix=VISUALIZER_PREFIX
+            ),
+        )
+        self.visualizer.set_name("meshcat_visualizer")
+        self.diagram = builder.Build()
+        self.diagram.set_name(f"{robot.name}_replay")
+        self.context = self.diagram.CreateDefaultContext()
+        self.plant_context = plant.GetMyMutableContextFromRoot(self.context)
+
+    def record(self, frame_q: np.ndarray, markers: _Markers) -> np.ndarray:
+        """Shows frame 0 as the static scene, records every frame; returns the body
+        origins over the replay (m, W)."""
+        self.plant.SetPositions(self.plant_context, frame_q[0])
+        self.context.SetTime(0.0)
+        self.diagram.ForcedPublish(self.context)
+        markers.set(0, None)
+        # MeshcatAnimation files a time under frame floor(time·fps); nudge each time
+        # inside its frame so that rounding (e.g. 7/30·30 = 6.999…) cannot drop one.
+        recording_t = (np.arange(len(frame_q)) + 1e-6) / self.fps
+        bodies = [self.plant.get_body(index) for index in self.plant.GetBodyIndices(self.instance)]
+        origins = []
+        # Frames only go to the recording, not to (absent) live browsers.
+        self.visualizer.StartRecording(False)
+        for i, q in enumerate(frame_q):
+            self.context.SetTime(recording_t[i])
+            self.plant.SetPositions(self.plant_context, q)
+            self.diagram.ForcedPublish(self.context)
+            markers.set(i, recording_t[i])
+            origins.extend(b.EvalPoseInWorld(self.plant_context).translation() for b in bodies)
+        self.visualizer.StopRecording()
+        return np.array(origins)
+
+    def publish_recording(self) -> None:
+        recording = self.visualizer.get_mutable_recording()
+        recording.set_loop_mode(MeshcatAnimation.LoopMode.kLoopRepeat)
+        # Drake requires a finite count; this is "forever" for a replay.
+        recording.set_repetitions(1_000_000)
+        self.visualizer.PublishRecording()
+
+
+class _Markers:
+    """The replay's own objects: the desired and actual paths of the operational point,
+    the desired point, and one arrow per singular direction part (visible while active)."""
+
+    def __init__(self, meshcat: Meshcat, log: Mapping, t: np.ndarray, frame_t: np.ndarray):
+        self.meshcat = meshcat
+        keys = set(log.keys())
+        self.p_actual = np.asarray(log["p_WE"], dtype=float) if "p_WE" in keys else None
+        self.p_desired = (
+            np.asarray(log["p_WE_desired"], dtype=float) if "p_WE_desired" in keys else None
+        )
+        for name, points, rgba in (
+            ("desired_path", self.p_desired, _DESIRED_RGBA),
+            ("actual_path", self.p_actual, _ACTUAL_RGBA),
+        ):
+            if points is not None:
+                vertices = np.asfortranarray(_decimate(points).T)
+                meshcat.SetLine(f"{REPLAY_PREFIX}/{name}", vertices, 3.0, rgba)
+        if self.p_desired is not None:
+            meshcat.SetObject(f"{REPLAY_PREFIX}/desired_point", Sphere(0.015), _DESIRED_RGBA)
+            self.frame_p_desired = _interp_rows(frame_t, t, self.p_desired)
+        self.arrows: list[tuple[str, np.ndarray, np.ndarray]] = []  # path, (F, 3), (F,) bool
+        if self.p_actual is not None and {"directions", "active"} <= keys:
+            self.frame_p_actual = _interp_rows(frame_t, t, self.p_actual)
+            self._add_arrows(log, t, frame_t)
+
+    def _add_arrows(self, log: Mapping, t: np.ndarray, frame_t: np.ndarray) -> None:
         directions = np.asarray(log["directions"], dtype=float)
-        active = np.asarray(log["active"])
         names = (
             [_text(name) for name in np.asarray(log["measure_names"])]
-            if "measure_names" in keys
+            if "measure_names" in set(log.keys())
             else [f"singularity{k}" for k in range(directions.shape[1])]
         )
-        frame_p_actual = _interp_rows(frame_t, t, p_actual)
         # Held, not interpolated: a direction may flip sign between two samples.
         frame_directions = _sample_and_hold(frame_t, t, directions)
-        frame_active = _sample_and_hold(frame_t, t, active).astype(bool)
+        frame_active = _sample_and_hold(frame_t, t, np.asarray(log["active"])).astype(bool)
         for k, name in enumerate(names):
             rgba = _ARROW_RGBAS[k % len(_ARROW_RGBAS)]
             for part, rotational in (("rotation", True), ("translation", False)):
@@ -268,58 +317,29 @@ def write_replay_html(
                 norms = np.linalg.norm(vectors, axis=1)
                 if not np.any(norms > _MIN_PART_NORM):
                     continue
-                _add_arrow(meshcat, arrow_path, rgba, rotational=rotational)
+                _add_arrow(self.meshcat, arrow_path, rgba, rotational=rotational)
                 visible = frame_active[:, k] & (norms > _MIN_PART_NORM)
-                arrows.append((arrow_path, vectors, visible))
+                self.arrows.append((arrow_path, vectors, visible))
 
-    def set_markers(i: int, time_in_recording: float | None) -> None:
-        if p_desired is not None:
-            meshcat.SetTransform(
+    def set(self, i: int, time_in_recording: float | None) -> None:
+        """Poses the markers for frame ``i`` (None: the static scene)."""
+        if self.p_desired is not None:
+            self.meshcat.SetTransform(
                 f"{REPLAY_PREFIX}/desired_point",
-                RigidTransform(frame_p_desired[i]),
+                RigidTransform(self.frame_p_desired[i]),
                 time_in_recording=time_in_recording,
             )
-        for arrow_path, vectors, visible in arrows:
+        for arrow_path, vectors, visible in self.arrows:
             if visible[i]:
                 R = RotationMatrix.MakeFromOneVector(vectors[i], 2)
-                meshcat.SetTransform(
+                self.meshcat.SetTransform(
                     arrow_path,
-                    RigidTransform(R, frame_p_actual[i]),
+                    RigidTransform(R, self.frame_p_actual[i]),
                     time_in_recording=time_in_recording,
                 )
-            meshcat.SetProperty(
+            self.meshcat.SetProperty(
                 arrow_path, "visible", bool(visible[i]), time_in_recording=time_in_recording
             )
-
-    # The static scene (before the animation starts) shows the first frame.
-    plant.SetPositions(plant_context, frame_q[0])
-    context.SetTime(0.0)
-    diagram.ForcedPublish(context)
-    set_markers(0, None)
-
-    bodies = [plant.get_body(index) for index in plant.GetBodyIndices(instance)]
-    body_origins = []
-    # Frames only go to the recording, not to (absent) live browsers.
-    visualizer.StartRecording(False)
-    for i in range(n_frames):
-        context.SetTime(recording_t[i])
-        plant.SetPositions(plant_context, frame_q[i])
-        diagram.ForcedPublish(context)
-        set_markers(i, recording_t[i])
-        body_origins.extend(body.EvalPoseInWorld(plant_context).translation() for body in bodies)
-    visualizer.StopRecording()
-    scene_points = [np.array(body_origins)]
-    scene_points += [p for p in (p_actual, p_desired) if p is not None]
-    _frame_camera(meshcat, robot, np.vstack(scene_points))
-    recording = visualizer.get_mutable_recording()
-    recording.set_loop_mode(MeshcatAnimation.LoopMode.kLoopRepeat)
-    # Drake requires a finite count; this is "forever" for a replay.
-    recording.set_repetitions(1_000_000)
-    visualizer.PublishRecording()
-
-    path = Path(path)
-    path.write_text(meshcat.StaticHtml(), encoding="utf-8")
-    return path
 
 
 # A URL the browser would fetch: absolute http(s) or protocol-relative.

@@ -1,6 +1,6 @@
 """Reports of sweep rows: ``drake-singular sweep-report rows.jsonl --markdown r.md --plot r.png``.
 
-From the JSON Lines rows of :func:`drake_singular.experiments.sweep.run_sweep`:
+From the JSON Lines rows of :func:`~drake_singular.experiments.sweep.execution.run_sweep`:
 
 - success rate per controller × singularity (a case succeeds when it ran without error
   and met every acceptance criterion of its scenario);
@@ -15,7 +15,6 @@ From the JSON Lines rows of :func:`drake_singular.experiments.sweep.run_sweep`:
 
 from __future__ import annotations
 
-import argparse
 import collections
 import math
 from pathlib import Path
@@ -103,8 +102,9 @@ def _fmt(x, digits=3) -> str:
     return f"{x:.{digits}g}"
 
 
-def markdown_report(rows, *, source: str = "") -> str:
-    """The report as Markdown text."""
+def markdown_report(rows: list[dict], *, source: str = "") -> str:
+    """The report as Markdown text: success rates, percentile tables, missed criteria
+    and the errors (the first 20), per controller × singularity."""
     if not rows:
         return "# Sweep report\n\nNo rows.\n"
     summary = summarize(rows)
@@ -118,59 +118,63 @@ def markdown_report(rows, *, source: str = "") -> str:
         f"{len(rows)} cases{f' from `{source}`' if source else ''}: "
         f"{sum(_succeeded(r) for r in rows)} met every acceptance criterion, "
         f"{sum(bool(r.get('error')) for r in rows)} ended in an error.",
-        "",
-        "## Success rate (every acceptance criterion met)",
-        "",
-        "| controller | " + " | ".join(head) + " |",
-        "|---|" + "---:|" * len(head),
     ]
+
+    def rate(e):
+        return f"{100 * e['rate']:.0f} % ({e['succeeded']}/{e['n']})"
+
+    title = "Success rate (every acceptance criterion met)"
+    lines += _table(title, head, ctrls, sings, summary, rate)
+    for name, (_, scale, unit) in PERCENTILE_METRICS.items():
+
+        def cell(e, name=name, scale=scale):
+            return " / ".join(_fmt(x * scale) for x in e[name])
+
+        title = f"{name.capitalize()} ({unit}): p50 / p95 / max"
+        lines += _table(title, head, ctrls, sings, summary, cell)
+    lines += _missed_criteria(rows, ctrls) + _errors(rows)
+    lines.append("")
+    return "\n".join(lines)
+
+
+def _table(title, head, ctrls, sings, summary, cell) -> list[str]:
+    """A section: controller rows × singularity columns, ``cell(entry)`` or – if none."""
+    lines = ["", f"## {title}", "", "| controller | " + " | ".join(head) + " |"]
+    lines.append("|---|" + "---:|" * len(head))
     for c in ctrls:
         cells = []
         for s in sings + ["all"]:
             e = summary.get((c, s))
-            cells.append(
-                "–" if e is None else f"{100 * e['rate']:.0f} % ({e['succeeded']}/{e['n']})"
-            )
+            cells.append("–" if e is None else cell(e))
         lines.append(f"| {c} | " + " | ".join(cells) + " |")
-    for name, (_, scale, unit) in PERCENTILE_METRICS.items():
-        lines += [
-            "",
-            f"## {name.capitalize()} ({unit}): p50 / p95 / max",
-            "",
-            "| controller | " + " | ".join(head) + " |",
-            "|---|" + "---:|" * len(head),
-        ]
-        for c in ctrls:
-            cells = []
-            for s in sings + ["all"]:
-                e = summary.get((c, s))
-                cells.append("–" if e is None else " / ".join(_fmt(x * scale) for x in e[name]))
-            lines.append(f"| {c} | " + " | ".join(cells) + " |")
-    lines += [
-        "",
-        "## Criteria missed most often",
-        "",
-        "| controller | criterion: cases |",
-        "|---|---|",
-    ]
+    return lines
+
+
+def _missed_criteria(rows, ctrls) -> list[str]:
+    lines = ["", "## Criteria missed most often", "", "| controller | criterion: cases |"]
+    lines.append("|---|---|")
     for c in ctrls:
-        counts = collections.Counter()
+        counts: collections.Counter = collections.Counter()
         for r in rows:
             if r["controller"] == c:
                 counts.update({f.split(" ")[0] for f in r.get("failures") or []})
         text = ", ".join(f"{k}: {n}" for k, n in counts.most_common(4)) or "none"
         lines.append(f"| {c} | {text} |")
+    return lines
+
+
+def _errors(rows) -> list[str]:
     errors = [r for r in rows if r.get("error")]
-    if errors:
-        lines += ["", f"## Errors ({len(errors)})", ""]
-        for r in sorted(errors, key=lambda r: r.get("index", 0))[:20]:
-            lines.append(
-                f"- `{r['case_id']}` {r.get('family')} / {r['controller']}: {str(r['error'])[:300]}"
-            )
-        if len(errors) > 20:
-            lines.append(f"- … and {len(errors) - 20} more")
-    lines.append("")
-    return "\n".join(lines)
+    if not errors:
+        return []
+    lines = ["", f"## Errors ({len(errors)})", ""]
+    for r in sorted(errors, key=lambda r: r.get("index", 0))[:20]:
+        lines.append(
+            f"- `{r['case_id']}` {r.get('family')} / {r['controller']}: {str(r['error'])[:300]}"
+        )
+    if len(errors) > 20:
+        lines.append(f"- … and {len(errors) - 20} more")
+    return lines
 
 
 def success_by_distance(rows, singularity, *, bins: int = 4) -> dict:
@@ -247,57 +251,3 @@ def plot_success_vs_distance(rows, path) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)
     return path
-
-
-# -- command line ------------------------------------------------------------------------
-
-
-def sweep_report_add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("path", metavar="PATH", type=Path, help="JSON Lines rows of a sweep")
-    parser.add_argument(
-        "--markdown", metavar="OUT.md", type=Path, help="write the report here (default: print it)"
-    )
-    parser.add_argument(
-        "--plot",
-        metavar="OUT.png",
-        type=Path,
-        help="write the success-vs-start-distance figure here",
-    )
-    parser.add_argument(
-        "--spec",
-        metavar="SPEC",
-        help="only the rows of this sweep spec's current cases (drops rows left over "
-        "from an earlier version of the spec)",
-    )
-
-
-def sweep_report_cli(args: argparse.Namespace) -> int:
-    from drake_singular.cli import UsageError
-    from drake_singular.experiments.sweep import read_rows
-
-    if not args.path.is_file():
-        raise UsageError(f"no such file: {args.path}")
-    try:
-        rows = read_rows(args.path)
-    except ValueError as e:
-        raise UsageError(str(e)) from None
-    if args.spec:
-        from drake_singular.experiments.sweep import expand_cases, load_sweep_spec
-
-        try:
-            spec = load_sweep_spec(args.spec, check_controllers=False)
-        except (ValueError, FileNotFoundError) as e:
-            raise UsageError(str(e)) from None
-        ids = {c.case_id for c in expand_cases(spec)}
-        rows = [r for r in rows if r.get("case_id") in ids]
-    if not rows:
-        raise UsageError(f"{args.path} has no rows" + (f" of {args.spec}" if args.spec else ""))
-    text = markdown_report(rows, source=str(args.path))
-    if args.markdown:
-        args.markdown.parent.mkdir(parents=True, exist_ok=True)
-        args.markdown.write_text(text)
-    else:
-        print(text)
-    if args.plot:
-        plot_success_vs_distance(rows, args.plot)
-    return 0

@@ -7,12 +7,19 @@ import json
 import sys
 from pathlib import Path
 
+from drake_singular._json import jsonable
+from drake_singular.cli.errors import UsageError
 
-def list_add_arguments(parser: argparse.ArgumentParser) -> None:
+LIST_HELP = "list the built-in scenarios, one line each"
+RUN_HELP = "simulate a scenario; write replay.html, figure.png, metrics.json, log.npz"
+
+
+def add_list_arguments(parser: argparse.ArgumentParser) -> None:
     del parser  # no options
 
 
-def list_cli(args: argparse.Namespace) -> int:
+def list_command(args: argparse.Namespace) -> int:
+    """Prints ``name  description`` of every built-in scenario."""
     from drake_singular.scenarios import list_scenarios
 
     scenarios = list_scenarios()
@@ -22,7 +29,7 @@ def list_cli(args: argparse.Namespace) -> int:
     return 0
 
 
-def run_add_arguments(parser: argparse.ArgumentParser) -> None:
+def add_run_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("name", nargs="?", help="built-in scenario (see `drake-singular list`)")
     parser.add_argument("--scenario-file", metavar="YAML", help="run a scenario file instead")
     parser.add_argument(
@@ -88,28 +95,25 @@ class _Progress:
             )
         self._last = 0.0
 
-    def __call__(self, t, duration):
+    def __call__(self, t: float, duration: float) -> None:
         if self._bar is None:
             return
         self._bar.total = duration
         self._bar.update(t - self._last)
         self._last = t
 
-    def close(self):
+    def close(self) -> None:
         if self._bar is not None:
             self._bar.close()
 
 
-def run_cli(args: argparse.Namespace) -> int:
-    from drake_singular.cli import UsageError
+def run_command(args: argparse.Namespace) -> int:
+    """Runs the scenario and writes its folder; exit code 0 if it passed, else 1."""
     from drake_singular.scenarios import load_scenario
 
     if (args.name is None) == (args.scenario_file is None):
         raise UsageError("give a scenario NAME or --scenario-file YAML (exactly one)")
-    try:
-        scenario = load_scenario(args.scenario_file or args.name)
-    except (ValueError, FileNotFoundError) as e:
-        raise UsageError(str(e)) from None
+    scenario = load_scenario(args.scenario_file or args.name)
     out = Path(args.out)
     paths = {
         "html": Path(args.html) if args.html else out / "replay.html",
@@ -134,22 +138,22 @@ def run_cli(args: argparse.Namespace) -> int:
 
 
 def run_and_write(
-    scenario, *, controller="singularity", posture=None, paths, replay=True, quiet=True
+    scenario, *, controller="singularity", posture=None, paths: dict, replay=True, quiet=True
 ):
-    """Runs ``scenario`` and writes the metrics JSON, the log, the figure and the replay."""
-    from drake_singular.cli import UsageError
-    from drake_singular.scenarios.controllers import CONTROLLERS
+    """Runs ``scenario`` and writes the metrics JSON, the log, the figure and the replay.
+
+    ``paths`` maps ``json``, ``log``, ``plot`` and ``html`` to the files to write.
+    """
     from drake_singular.scenarios.run import run_scenario, save_log
     from drake_singular.viz.plots import plot_scenario
 
-    if controller not in CONTROLLERS:
-        raise UsageError(f"unknown controller {controller!r}; known: {sorted(CONTROLLERS)}")
     progress = _Progress(not quiet, scenario.name)
     try:
         result = run_scenario(scenario, controller=controller, posture=posture, progress=progress)
     finally:
         progress.close()
-    paths["json"].write_text(json.dumps(result.metrics, indent=2, default=float) + "\n")
+    text = json.dumps(jsonable(result.metrics), indent=2, allow_nan=False)
+    paths["json"].write_text(text + "\n")
     save_log(result.log, paths["log"])
     title = (
         f"{result.metrics['scenario']} — {controller} controller, posture "

@@ -1,0 +1,293 @@
+"""Expanding a sweep spec into its cases: deterministic random starts, motions and grids.
+
+Sampling of start ``k`` of a family (its own stream, ``numpy.random.default_rng([seed,
+crc32(family name), k])``, so adding samples or families never changes the others):
+
+- q = ``start.q0`` (default :data:`DEFAULT_START_Q0`) + U(±``start.jitter_rad``) on every
+  joint, moved to the nearest configuration where sᵢ = 0 (the scenario's ``snap_to``);
+- the first ``start.exact`` samples start there exactly (the case's scenario has
+  ``snap_to: [singularity]``); the others are moved off it, by the minimum-norm
+  joint-space Newton step on sᵢ(q), to |sᵢ| ~ U(``start.measure``) (m for elbow and
+  overhead, |sin q5| for the wrist), on the side of the posture for the Type 1 elbow and
+  on a random side for Type 2;
+- the motion: with u the singularity's direction at the start (W) and w a random unit
+  vector normal to it, the direction is cos θ u + sin θ w with θ ~ U(``motion.angle_deg``).
+  Translational singularities (elbow, overhead): the wrist centre moves by ``distance`` m
+  ~ U(``motion.distance``) along it, orientation held. Rotational (wrist): the hand turns
+  by ``distance`` rad about it, wrist centre held. The motion ends at
+  ``motion.move_fraction`` of the case's duration (min-jerk timing), then holds.
+
+The case id is the first 16 hex digits of the SHA-256 of the case's controller and
+scenario (floats rounded to 12 significant digits, so it does not depend on the last
+bit of a Newton step), so an output file can be resumed.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import itertools
+import json
+import math
+import zlib
+from collections.abc import Iterator
+from typing import NamedTuple
+
+import numpy as np
+
+from drake_singular.errors import ScenarioError
+from drake_singular.experiments.sweep.spec import Family, SweepSpec
+from drake_singular.laws.chang_khatib import ControllerGains
+from drake_singular.robots import elbow_posture_sign, get_robot
+from drake_singular.scenarios import Scenario, Waypoint
+from drake_singular.singularities.puma560 import Puma560Singularities
+
+#: Starts used when a family gives no ``start.q0`` (rad): regular poses near each
+#: singularity; the sampler snaps them onto it.
+DEFAULT_START_Q0 = {
+    "elbow": [0.0, 0.3, -1.52, 0.0, 0.6, 0.0],
+    "overhead": [0.0, 1.06, -0.5, 0.0, 0.6, 0.0],
+    "wrist": [0.0, 0.5, -1.0, 0.3, 0.0, 0.0],
+}
+
+
+@dataclasses.dataclass
+class Case:
+    """One run of a sweep: a scenario, a controller kind, a stable id, its parameters.
+
+    ``params`` is the JSON-able description written into the case's row (family,
+    sample, singularity, start measure, motion, grid values, controller).
+    """
+
+    index: int
+    case_id: str
+    controller: str
+    scenario: Scenario
+    params: dict
+
+
+def case_id_of(controller: str, scenario: Scenario) -> str:
+    """16 hex digits of SHA-256 over the controller and the scenario (12 significant digits)."""
+    doc = {"controller": controller, "scenario": dataclasses.asdict(scenario)}
+    doc["scenario"].pop("description", None)
+    text = json.dumps(_rounded(doc), sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def _rounded(x):
+    if isinstance(x, dict):
+        return {str(k): _rounded(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_rounded(v) for v in x]
+    if isinstance(x, bool) or x is None or isinstance(x, str):
+        return x
+    if isinstance(x, (int, np.integer)):
+        return int(x)
+    x = float(x)
+    if not math.isfinite(x):
+        return repr(x)
+    return float(f"{x:.12g}") + 0.0  # + 0.0: -0.0 → 0.0
+
+
+def expand_cases(spec: SweepSpec, *, controllers: list[str] | None = None) -> list[Case]:
+    """The spec's cases in a deterministic order (see the module docstring).
+
+    Order: families, then samples, postures, durations, gains, εᵢ, and the controllers
+    innermost (so ``--limit`` keeps whole comparisons). ``controllers``, if given,
+    replaces every family's controller list.
+
+    Raises:
+        ConfigurationError: a start cannot be moved to its sampled measure.
+        ScenarioError: two cases are the same scenario and controller.
+    """
+    sampler = _Sampler()
+    cases: list[Case] = []
+    ids: dict[str, str] = {}
+    for fi, family in enumerate(spec.families):
+        kinds = list(controllers or family.controllers or spec.controllers)
+        for scenario, params in _family_scenarios(sampler, spec, fi, family):
+            for kind in kinds:
+                cid = case_id_of(kind, scenario)
+                if cid in ids:
+                    raise ScenarioError(
+                        f"{scenario.name} ({kind}) repeats case {ids[cid]} "
+                        "(same scenario and controller twice in the spec)"
+                    )
+                ids[cid] = f"{scenario.name} ({kind})"
+                params_k = dict(params, controller=kind)
+                cases.append(Case(len(cases), cid, kind, scenario, params_k))
+    return cases
+
+
+class _Draws(NamedTuple):
+    """The random draws of one sample, all made for every sample so streams line up."""
+
+    jitter: np.ndarray  # rad, 6
+    magnitude: float  # |s| of a moved start
+    side: float  # ±1, the side of a Type 2 start
+    distance: float  # m or rad, the motion
+    theta: float  # rad, angle of the motion to u
+    phi: float  # rad, azimuth of the normal part of the motion
+    noise_seed: int
+
+
+def _draws(spec: SweepSpec, family: Family, k: int) -> _Draws:
+    rng = np.random.default_rng([spec.seed, zlib.crc32(family.name.encode()), k])
+    return _Draws(
+        jitter=rng.uniform(-1.0, 1.0, 6) * family.start.jitter_rad,
+        magnitude=rng.uniform(*family.start.measure),
+        side=1.0 if rng.random() < 0.5 else -1.0,
+        distance=rng.uniform(*family.motion.distance),
+        theta=math.radians(rng.uniform(*family.motion.angle_deg)),
+        phi=rng.uniform(0.0, 2.0 * math.pi),
+        noise_seed=int(rng.integers(2**31 - 1)),
+    )
+
+
+class _Sample(NamedTuple):
+    """One random start of a family: its index, draws and whether it starts exactly on."""
+
+    spec: SweepSpec
+    family: Family
+    k: int
+    draws: _Draws
+    exact: bool
+    where: str  # for error messages: "families[i] (name) sample k"
+
+
+class _Start(NamedTuple):
+    """A sample's start for one posture: where the arm is, what the scenario says."""
+
+    q_start: np.ndarray  # rad, the configuration the run starts at
+    q0: np.ndarray  # rad, the scenario's q0 (before its snap_to)
+    snap: list[str]  # the scenario's snap_to
+    measure: float  # s at q_start (m, or |sin q5|)
+    direction: np.ndarray  # unit 3-vector in W, the motion's direction
+    rotational: bool  # the motion turns the hand about direction (else moves along it)
+    type: int  # the singularity's type (1 or 2)
+
+
+class _Sampler:
+    """The PUMA control plant and analytic model the expansion evaluates starts with."""
+
+    def __init__(self):
+        robot = get_robot("puma560")
+        self.plant = robot.make_plant()
+        self.context = self.plant.CreateDefaultContext()
+        self.model = Puma560Singularities(self.plant)
+        self.types = {s.name: s.type for s in self._analyze(np.zeros(6))}
+
+    def _analyze(self, q):
+        self.plant.SetPositions(self.context, q)
+        return self.model.analyze(self.plant, self.context, np.zeros(6))
+
+    def snap(self, q, names) -> np.ndarray:
+        """q moved to the nearest configuration where the named measures are 0."""
+        return self.model.snap_to(q, names)
+
+    def start(self, sample: _Sample, posture: str, q_near, q_on) -> _Start:
+        """The start of ``sample`` for ``posture``, from its jittered and snapped q (rad)."""
+        name, d = sample.family.singularity, sample.draws
+        if sample.exact:
+            q_start, q0, snap = q_on, q_near, [name]
+        else:
+            sign = elbow_posture_sign(posture) if self.types[name] == 1 else d.side
+            target = sign * d.magnitude
+            q_start = self.model.move_measure(q_on, name, target, where=sample.where)
+            q0, snap = q_start, []
+        sing = {s.name: s for s in self._analyze(q_start)}[name]
+        u = sing.axis
+        a, b = _normal_basis(u)
+        direction = math.cos(d.theta) * u + math.sin(d.theta) * (
+            math.cos(d.phi) * a + math.sin(d.phi) * b
+        )
+        rotational = sing.kind == "rotational"
+        measure = float(sing.measure)
+        return _Start(q_start, q0, snap, measure, direction, rotational, self.types[name])
+
+
+def _family_scenarios(
+    sampler: _Sampler, spec: SweepSpec, fi: int, family: Family
+) -> Iterator[tuple[Scenario, dict]]:
+    """(scenario, params) of every sample × posture × duration × gains × εᵢ of a family."""
+    name = family.singularity
+    for k in range(family.samples):
+        d = _draws(spec, family, k)
+        where = f"families[{fi}] ({family.name}) sample {k}"
+        sample = _Sample(spec, family, k, d, k < family.start.exact, where)
+        q_near = np.asarray(family.start.q0 or DEFAULT_START_Q0[name], float) + d.jitter
+        q_on = sampler.snap(q_near, [name])
+        for posture in family.postures:
+            start = sampler.start(sample, posture, q_near, q_on)
+            grid = itertools.product(
+                family.durations, enumerate(family.gains), enumerate(family.epsilons)
+            )
+            for duration, (gi, gains), (ei, eps) in grid:
+                epsilon = eps.get(name, sampler.model.DEFAULT_EPSILONS[name])
+                scenario = _scenario(sample, start, posture, duration, gains, eps)
+                params = _params(sample, start, scenario, (gi, gains), (ei, eps), epsilon)
+                yield scenario, params
+
+
+def _waypoint(start: _Start, distance: float, t_move: float) -> Waypoint:
+    """The one waypoint of a case: turn about, or move along, the start's direction."""
+    if start.rotational:
+        return Waypoint(time=t_move, axis=[float(x) for x in start.direction], angle=distance)
+    return Waypoint(time=t_move, offset=[float(x) for x in distance * start.direction])
+
+
+def _scenario(sample: _Sample, start: _Start, posture, duration, gains, eps) -> Scenario:
+    spec, family, k = sample.spec, sample.family, sample.k
+    t_move = family.motion.move_fraction * duration
+    scenario = dataclasses.replace(
+        family.base,
+        name=f"{spec.name}.{family.name}.{k}",
+        description=f"sweep {spec.name}, family {family.name}, sample {k}",
+        q0=[float(x) for x in start.q0],
+        snap_to=list(start.snap),
+        waypoints=[_waypoint(start, float(sample.draws.distance), t_move)],
+        duration=float(duration),
+        posture=posture,
+        gains=dataclasses.replace(ControllerGains(), **gains),
+        epsilons=dict(eps),
+        seed=sample.draws.noise_seed,
+    )
+    return scenario.validate(where=sample.where)
+
+
+def _params(sample: _Sample, start: _Start, scenario: Scenario, gains, eps, epsilon) -> dict:
+    """The row description of a case (SI units, angles in degrees where named so)."""
+    (gi, gain_values), (ei, eps_values) = gains, eps
+    family, d = sample.family, sample.draws
+    return {
+        "spec": sample.spec.name,
+        "family": family.name,
+        "sample": sample.k,
+        "singularity": family.singularity,
+        "singularity_type": int(start.type),
+        "start_exact": bool(sample.exact),
+        "start_measure": start.measure,
+        "start_distance": abs(start.measure),
+        "epsilon": float(epsilon),
+        "start_distance_over_epsilon": abs(start.measure) / epsilon,
+        "motion_kind": "rotate" if start.rotational else "translate",
+        "motion_distance": float(d.distance),
+        "motion_angle_deg": math.degrees(d.theta),
+        "motion_direction": [float(x) for x in start.direction],
+        "duration": float(scenario.duration),
+        "move_time": float(scenario.waypoints[0].time),
+        "posture": scenario.posture,
+        "gains": dict(gain_values),
+        "gains_index": gi,
+        "epsilons": dict(eps_values),
+        "epsilons_index": ei,
+        "q_start": [float(x) for x in start.q_start],
+    }
+
+
+def _normal_basis(u):
+    """Two unit vectors completing u to a right-handed orthonormal basis (deterministic)."""
+    seed = np.eye(3)[int(np.argmin(np.abs(u)))]
+    a = np.cross(u, seed)
+    a /= np.linalg.norm(a)
+    return a, np.cross(u, a)
