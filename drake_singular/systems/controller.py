@@ -258,8 +258,6 @@ class SingularityController(LeafSystem):
         """The TickResult of the control tick at ``context`` (what the outputs report)."""
         return self._tick.Eval(context).result
 
-    _result = tick_result  # the name experiments.stress used (remove once it switched)
-
     # -- callbacks ---------------------------------------------------------------------
     def _read_inputs(self, context: Any) -> tuple[np.ndarray, Any, np.ndarray, np.ndarray]:
         """Inputs as arrays; raises InputPortError naming the port on bad values."""
