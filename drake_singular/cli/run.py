@@ -9,6 +9,8 @@ from pathlib import Path
 
 from drake_singular._json import jsonable
 from drake_singular.cli.errors import UsageError
+from drake_singular.scenarios.run import ScenarioResult
+from drake_singular.scenarios.schema import Scenario
 
 LIST_HELP = "list the built-in scenarios, one line each"
 RUN_HELP = "simulate a scenario; write replay.html, figure.png, metrics.json, log.npz"
@@ -138,8 +140,14 @@ def run_command(args: argparse.Namespace) -> int:
 
 
 def run_and_write(
-    scenario, *, controller="singularity", posture=None, paths: dict, replay=True, quiet=True
-):
+    scenario: Scenario,
+    *,
+    controller: str = "singularity",
+    posture: str | None = None,
+    paths: dict[str, Path],
+    replay: bool = True,
+    quiet: bool = True,
+) -> ScenarioResult:
     """Runs ``scenario`` and writes the metrics JSON, the log, the figure and the replay.
 
     ``paths`` maps ``json``, ``log``, ``plot`` and ``html`` to the files to write.

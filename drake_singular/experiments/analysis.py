@@ -59,7 +59,9 @@ def parse_q(robot: str, q: Sequence[Any]) -> np.ndarray:
     return np.array(values)
 
 
-def analyze_configuration(robot: str, q: Sequence[Any], *, json_path=None) -> dict:
+def analyze_configuration(
+    robot: str, q: Sequence[Any], *, json_path: str | Path | None = None
+) -> dict:
     """Rank, scaled singular values and singularities of ``robot`` at ``q`` (rad).
 
     Args:

@@ -114,12 +114,7 @@ def build_closed_loop(
     robot = get_robot(scenario.robot)
     builder = DiagramBuilder()
     plant, instance = _add_simulated_plant(builder, robot, scenario)
-    control_plant = robot.make_plant()
-    frame = robot.operational_frame(control_plant)
-    q0 = np.array(scenario.q0, dtype=float)
-    if scenario.snap_to:
-        q0 = robot.make_singularity_model(control_plant).snap_to(q0, scenario.snap_to)
-    trajectory = build_trajectory(scenario, control_plant, q0)
+    control_plant, frame, q0, trajectory = _control_side(robot, scenario)
     limits = effort_limits_of(control_plant) * scenario.torque_limit_scale
     kwargs = {} if on_invalid_input is None else {"on_invalid_input": on_invalid_input}
     ctrl = builder.AddSystem(
@@ -154,6 +149,17 @@ def build_closed_loop(
         loggers=loggers,
         monitor=monitor,
     )
+
+
+def _control_side(robot: RobotSpec, scenario: Scenario):
+    """The controller's nominal plant, its operational frame, the start q0 (rad, snapped
+    onto the scenario's ``snap_to``) and the desired trajectory from there."""
+    control_plant = robot.make_plant()
+    frame = robot.operational_frame(control_plant)
+    q0 = np.array(scenario.q0, dtype=float)
+    if scenario.snap_to:
+        q0 = robot.make_singularity_model(control_plant).snap_to(q0, scenario.snap_to)
+    return control_plant, frame, q0, build_trajectory(scenario, control_plant, q0)
 
 
 def _add_simulated_plant(builder: DiagramBuilder, robot: RobotSpec, scenario: Scenario):

@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from pydrake.systems.framework import LeafSystem
+from pydrake.systems.framework import Context, LeafSystem
 
 
 class RunMonitor(LeafSystem):
@@ -62,7 +62,7 @@ class RunMonitor(LeafSystem):
         nq: int,
         nv: int,
         nu: int,
-        actuator_limits,
+        actuator_limits: np.ndarray,
         period: float,
         window: float,
         duration: float,
@@ -113,7 +113,7 @@ class RunMonitor(LeafSystem):
         d[base + 4] += 1
         discrete_state.get_mutable_vector(self._state).SetFromVector(d)
 
-    def statistics(self, root_context) -> dict:
+    def statistics(self, root_context: Context) -> dict:
         """The statistics in the diagram's ``root_context``."""
         d = self.GetMyContextFromRoot(root_context).get_discrete_state(self._state).get_value()
         out = {k: float(d[i]) for i, k in enumerate(self._SCALARS)}

@@ -13,6 +13,7 @@ import dataclasses
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 from pydrake.systems.framework import Context, EventStatus
@@ -35,7 +36,7 @@ class ScenarioResult:
 
 
 def run_scenario(
-    scenario,
+    scenario: Scenario | str | Path,
     *,
     controller: str = "singularity",
     posture: str | None = None,
@@ -247,6 +248,6 @@ def check_criteria(metrics: dict, scenario: Scenario) -> tuple[bool, list]:
     return (not failures), failures
 
 
-def save_log(log: dict, path) -> None:
+def save_log(log: dict, path: str | Path) -> None:
     """Writes ``log`` (arrays) to ``path`` as a compressed ``.npz``."""
     np.savez_compressed(path, **log)

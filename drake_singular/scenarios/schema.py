@@ -265,7 +265,7 @@ def list_scenarios() -> "dict[str, str]":
     return out
 
 
-def load_scenario_file(path) -> Scenario:
+def load_scenario_file(path: typing.Union[str, Path]) -> Scenario:
     """Loads and validates a scenario YAML file; errors name the file and the key."""
     path = Path(path)
     if not path.is_file():
@@ -318,7 +318,7 @@ def _first_bad_key(raw) -> "str | None":
     return None
 
 
-def load_scenario(name_or_path) -> Scenario:
+def load_scenario(name_or_path: typing.Union[str, Path, Scenario]) -> Scenario:
     """A built-in scenario by name, or a scenario file by path (a Scenario is validated).
 
     Raises:

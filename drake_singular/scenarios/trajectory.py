@@ -15,7 +15,9 @@ from drake_singular.singularities import ROTATIONAL
 from drake_singular.systems.trajectory import smooth_pose_trajectory
 
 
-def build_trajectory(scenario: Scenario, control_plant: MultibodyPlant, q0) -> PiecewisePose:
+def build_trajectory(
+    scenario: Scenario, control_plant: MultibodyPlant, q0: np.ndarray
+) -> PiecewisePose:
     """The desired pose trajectory X_WE(t) of the operational point from the waypoints.
 
     The trajectory starts at the operational frame's pose at ``q0`` (rad) at t = 0 and

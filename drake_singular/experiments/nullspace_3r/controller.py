@@ -6,7 +6,7 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import Frame, JacobianWrtVariable
-from pydrake.systems.framework import LeafSystem, ValueProducer
+from pydrake.systems.framework import Context, InputPort, LeafSystem, OutputPort, ValueProducer
 
 from drake_singular.errors import ConfigurationError
 from drake_singular.opspace import (
@@ -67,12 +67,12 @@ class NullSpaceDemoController(LeafSystem):
         *,
         projector: str = "dyn",
         frame_E: Frame,
-        x_desired,
-        q_posture,
+        x_desired: np.ndarray,
+        q_posture: np.ndarray,
         kp: float,
         kv: float,
         k_posture: float,
-        task_axes=(0, 1),
+        task_axes: tuple[int, ...] = (0, 1),
     ):
         super().__init__()
         task_axes, x_desired, q_posture = _checked_arguments(
@@ -109,10 +109,10 @@ class NullSpaceDemoController(LeafSystem):
             prerequisites_of_calc=state_ticket,
         )
 
-    def get_estimated_state_input_port(self):
+    def get_estimated_state_input_port(self) -> InputPort:
         return self._state_port
 
-    def get_actuation_output_port(self):
+    def get_actuation_output_port(self) -> OutputPort:
         return self._actuation_port
 
     def _CalcPlantContext(self, context, abstract_value):
@@ -124,7 +124,7 @@ class NullSpaceDemoController(LeafSystem):
             self._B.T @ self.CalcGeneralizedForce(self._plant_context_cache.Eval(context))
         )
 
-    def CalcGeneralizedForce(self, plant_context) -> np.ndarray:
+    def CalcGeneralizedForce(self, plant_context: Context) -> np.ndarray:
         """Γ (N·m) at the state of ``plant_context`` (a context of the controller's plant)."""
         plant = self._plant
         W = plant.world_frame()

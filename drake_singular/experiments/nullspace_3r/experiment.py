@@ -12,9 +12,9 @@ keeps swinging about ``q_post`` (about 1 rad peak-to-peak).
 The null-space torque is projected once with the dynamically consistent projector
 ``Nᵀ = I − Jᵀ J̄ᵀ`` (``"dyn"``) and once with the pseudo-inverse one ``I − Jᵀ J⁺ᵀ``
 (``"pinv"``). With J̄ the null-space motion causes no task acceleration and E stays put
-up to the time discretization of the plant (first order in the time step: 0.03 mm at
-1 ms with the defaults, 0.015 mm at 0.5 ms); with J⁺ the coupling forces move E by
-about 33 mm whatever the step, and only the task stiffness Kp limits how far.
+up to the time discretization of the plant (an error first order in the time step);
+with J⁺ the coupling forces move E whatever the step, and only the task stiffness Kp
+limits how far (measured figures: see BUILD_NOTES.md).
 
 Null-space coordinate: with the position of E held, the self-motion of the arm is
 one-dimensional and is parametrized by φ = q1 + q2 + q3, the absolute orientation
@@ -86,7 +86,7 @@ def link_lengths_3r(plant: MultibodyPlant) -> list:
     ]
 
 
-def self_motion_posture(plant: MultibodyPlant, q, dphi: float) -> np.ndarray:
+def self_motion_posture(plant: MultibodyPlant, q: np.ndarray, dphi: float) -> np.ndarray:
     """The posture of the 3R arm with E where it is at ``q`` and φ = q1+q2+q3 turned by ``dphi``.
 
     Closed-form inverse kinematics of the first two links for the wrist point

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 from pydrake.trajectories import PiecewisePose
 
-from drake_singular.scenarios import Criteria
+from drake_singular.scenarios import Criteria, Scenario
 from drake_singular.scenarios.closed_loop import ClosedLoop
 from drake_singular.scenarios.run import ScenarioResult
 
@@ -151,7 +151,7 @@ CASE_METRICS = (
 )
 
 
-def scenario_case(result: ScenarioResult, scenario) -> dict:
+def scenario_case(result: ScenarioResult, scenario: Scenario | None = None) -> dict:
     """Per-case numbers of a run_scenario result, with the boundedness verdict.
 
     Also ``final_abs_elbow_measure_max_m``: max |s_e| (m) over the last 0.5 s, when the

@@ -11,6 +11,7 @@ from typing import Any
 import numpy as np
 from pydrake.common.eigen_geometry import AngleAxis
 from pydrake.math import RigidTransform, RotationMatrix
+from pydrake.multibody.plant import MultibodyPlant
 
 from drake_singular.robots import get_robot
 from drake_singular.systems.controller import SingularityController
@@ -49,14 +50,22 @@ class ActuationProbe:
         )
         self.k = len(self.controller.singularity_names())
 
-    def pose(self, q) -> RigidTransform:
+    def pose(self, q: np.ndarray) -> RigidTransform:
         """X_WE of the operational frame at q (rad)."""
         self.plant.SetPositions(self._plant_context, q)
         return self.plant.CalcRelativeTransform(
             self._plant_context, self.plant.world_frame(), self.frame
         )
 
-    def actuation(self, q, v, X_WE_desired, V_WE_desired, A_WE_desired, held=None) -> np.ndarray:
+    def actuation(
+        self,
+        q: np.ndarray,
+        v: np.ndarray,
+        X_WE_desired: RigidTransform,
+        V_WE_desired: np.ndarray,
+        A_WE_desired: np.ndarray,
+        held: np.ndarray | None = None,
+    ) -> np.ndarray:
         """``actuation`` (N·m) for the given inputs and held directions (k×3 or None)."""
         c, ctx = self.controller, self.context
         c.GetInputPort("estimated_state").FixValue(ctx, np.r_[q, v])
@@ -73,13 +82,15 @@ class ActuationProbe:
         return bool(self.controller.tick_result(self.context).finite)
 
 
-def snap_exactly(plant, q: Sequence[float], names: Sequence[str]) -> np.ndarray:
+def snap_exactly(plant: MultibodyPlant, q: Sequence[float], names: Sequence[str]) -> np.ndarray:
     """Alias of ``Puma560Singularities(plant).snap_to(q, names)`` (the one snapper, exact
     at the overhead root); kept for callers of the old name."""
     return get_robot("puma560").make_singularity_model(plant).snap_to(q, names)
 
 
-def random_inputs(rng: np.random.Generator, probe: ActuationProbe, snap=None) -> dict:
+def random_inputs(
+    rng: np.random.Generator, probe: ActuationProbe, snap: Sequence[str] | None = None
+) -> dict:
     """One random draw: q (snapped to ``snap``, default a random subset of SNAP_SETS), v,
     a desired pose up to 1 m / π rad from the current one, twist and acceleration, and
     held directions (random units, or zeros)."""

@@ -18,6 +18,8 @@ import os
 import sys
 import time
 from collections.abc import Callable
+from pathlib import Path
+from typing import Any
 
 from drake_singular.experiments.sweep.rows import RowWriter, error_row, read_rows, run_case
 from drake_singular.experiments.sweep.sampling import Case
@@ -80,11 +82,11 @@ class _Emitter:
 
 def run_sweep(
     cases: list[Case],
-    out,
+    out: str | Path,
     *,
     workers: int | None = None,
     scheduler: str | None = None,
-    client=None,
+    client: Any = None,
     timeout_s: float | None = None,
     retry_errors: bool = False,
     max_attempts: int = 3,

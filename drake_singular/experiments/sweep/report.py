@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import collections
 import math
+from collections.abc import Iterable, Sequence
 from pathlib import Path
 
 import numpy as np
@@ -56,7 +57,7 @@ def _metric(row, key) -> float:
     return math.inf if v is None else float(v)  # None: non-finite in the run
 
 
-def percentiles(values, qs=(50, 95, 100)) -> list:
+def percentiles(values: Iterable[float], qs: Sequence[float] = (50, 95, 100)) -> list[float]:
     """Percentiles (linear interpolation) of the finite-or-inf values; nan if none."""
     v = np.sort(np.asarray([x for x in values if not math.isnan(x)], float))
     if v.size == 0:
@@ -72,7 +73,7 @@ def percentiles(values, qs=(50, 95, 100)) -> list:
     return out
 
 
-def summarize(rows) -> dict:
+def summarize(rows: list[dict]) -> dict:
     """Per (controller, singularity or ``"all"``): n, succeeded, errors, rate and, for each
     of :data:`PERCENTILE_METRICS`, [p50, p95, max] in SI units."""
     groups = collections.defaultdict(list)
@@ -177,7 +178,7 @@ def _errors(rows) -> list[str]:
     return lines
 
 
-def success_by_distance(rows, singularity, *, bins: int = 4) -> dict:
+def success_by_distance(rows: list[dict], singularity: str, *, bins: int = 4) -> dict:
     """controller → (distance of each bin, success rate, cases) for one singularity.
 
     The cases started exactly at the singularity make the first bin (distance 0); the
@@ -219,7 +220,7 @@ def success_by_distance(rows, singularity, *, bins: int = 4) -> dict:
     return out
 
 
-def plot_success_vs_distance(rows, path) -> Path:
+def plot_success_vs_distance(rows: list[dict], path: str | Path) -> Path:
     """Writes the success-rate-against-start-distance figure (PNG) to ``path``."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure

@@ -14,6 +14,7 @@ import os
 import socket
 import time
 import traceback
+from collections.abc import Iterable
 from pathlib import Path
 
 from drake_singular._json import jsonable
@@ -147,7 +148,7 @@ def deterministic_part(row: dict) -> dict:
     return out
 
 
-def read_rows(path) -> list[dict]:
+def read_rows(path: str | Path) -> list[dict]:
     """The rows of a JSON Lines file (a torn last line, from a crash, is skipped).
 
     Raises:
@@ -178,7 +179,7 @@ class RowWriter:
     :attr:`ids`) is not written again.
     """
 
-    def __init__(self, path, *, drop_ids=()):
+    def __init__(self, path: str | Path, *, drop_ids: Iterable[str] = ()):
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         if drop_ids and self.path.exists():

@@ -246,7 +246,9 @@ def sweeps_dir() -> Path:
     return Path(str(resources.files("drake_singular.experiments.sweep") / "data"))
 
 
-def load_sweep_spec(name_or_path, *, check_controllers: bool = True) -> SweepSpec:
+def load_sweep_spec(
+    name_or_path: typing.Union[str, Path], *, check_controllers: bool = True
+) -> SweepSpec:
     """A built-in sweep by name (``puma_all``) or a sweep YAML file by path.
 
     Raises:
