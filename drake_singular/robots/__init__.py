@@ -13,7 +13,6 @@ from drake_singular.robots.models import (
     add_planar_3r,
     add_puma560,
     elbow_posture_sign,
-    is_puma560,
     joint_effort_limits,
     model_path,
     models_dir,
@@ -27,6 +26,7 @@ from drake_singular.robots.registry import (
     RobotSpec,
     get_robot,
 )
+from drake_singular.singularities.puma560 import is_puma560
 
 __all__ = [
     "ELBOW_POSTURE_SIGNS",

@@ -14,14 +14,14 @@ from pathlib import Path
 from pydrake.math import RigidTransform
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
-from pydrake.multibody.tree import ModelInstanceIndex, RevoluteJoint
+from pydrake.multibody.tree import ModelInstanceIndex
 
 from drake_singular.errors import ConfigurationError
+from drake_singular.singularities.puma560 import PUMA560_JOINT_NAMES
 
 PACKAGE_NAME = "drake_singular"
 PUMA560_URL = f"package://{PACKAGE_NAME}/puma560.urdf"
 PLANAR_3R_URL = f"package://{PACKAGE_NAME}/planar_3r.urdf"
-PUMA560_JOINT_NAMES = tuple(f"joint{i}" for i in range(1, 7))
 PLANAR_3R_JOINT_NAMES = ("joint1", "joint2", "joint3")
 
 #: Named poses of the toolbox (rad).
@@ -119,18 +119,6 @@ def add_planar_3r(plant: MultibodyPlant, *, model_name: str | None = None) -> Mo
 def joint_effort_limits(plant: MultibodyPlant) -> list[float]:
     """Effort limit (N·m) of each actuator, in actuator order."""
     return [plant.get_joint_actuator(i).effort_limit() for i in plant.GetJointActuatorIndices()]
-
-
-def is_puma560(plant: MultibodyPlant) -> bool:
-    """True if ``plant`` is exactly one PUMA 560 (6 positions, its joint and body names)."""
-    if plant.num_positions() != 6:
-        return False
-    try:
-        joints = [plant.GetJointByName(n) for n in PUMA560_JOINT_NAMES]
-        plant.GetBodyByName("link6")
-    except RuntimeError:
-        return False
-    return all(isinstance(j, RevoluteJoint) for j in joints)
 
 
 #: For the PUMA elbow, the sign of s_e for each posture: with the arm reaching forward

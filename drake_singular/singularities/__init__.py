@@ -28,13 +28,17 @@ from drake_singular.singularities.frame import (
 )
 from drake_singular.singularities.numeric import GenericSingularities
 from drake_singular.singularities.puma560 import (
+    PUMA560_JOINT_NAMES,
     PUMA560_SINGULARITIES,
     Puma560Singularities,
     PumaFactors,
+    is_puma560,
 )
 
 __all__ = [
+    "PUMA560_JOINT_NAMES",
     "PUMA560_SINGULARITIES",
+    "is_puma560",
     "ROTATIONAL",
     "TRANSLATIONAL",
     "GenericSingularities",

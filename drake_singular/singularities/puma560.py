@@ -8,7 +8,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
-from pydrake.multibody.tree import JacobianWrtVariable
+from pydrake.multibody.tree import JacobianWrtVariable, RevoluteJoint
 
 from drake_singular.errors import ConfigurationError, UnknownNameError
 from drake_singular.singularities.base import (
@@ -49,6 +49,22 @@ class PumaFactors(NamedTuple):
         return self.gradient[PUMA560_SINGULARITIES.index(name)]
 
 
+#: The joints of the PUMA 560 model (models/puma560.urdf), in DH order.
+PUMA560_JOINT_NAMES = tuple(f"joint{i}" for i in range(1, 7))
+
+
+def is_puma560(plant: MultibodyPlant) -> bool:
+    """True if ``plant`` is exactly one PUMA 560 (6 positions, its joint and body names)."""
+    if plant.num_positions() != 6:
+        return False
+    try:
+        joints = [plant.GetJointByName(n) for n in PUMA560_JOINT_NAMES]
+        plant.GetBodyByName("link6")
+    except RuntimeError:
+        return False
+    return all(isinstance(j, RevoluteJoint) for j in joints)
+
+
 class Puma560Singularities(SingularityModel):
     """Analytic singularities of the PUMA 560 at its wrist centre (paper eq. 1).
 
@@ -86,8 +102,6 @@ class Puma560Singularities(SingularityModel):
     _plant: MultibodyPlant
 
     def __init__(self, plant: MultibodyPlant, *, epsilons: dict[str, float] | None = None):
-        from drake_singular.robots.models import PUMA560_JOINT_NAMES, is_puma560
-
         if not plant.is_finalized():
             raise ConfigurationError("Puma560Singularities: the plant must be finalized")
         if not is_puma560(plant):

@@ -20,7 +20,7 @@ from drake_singular.laws.base import LawSetup, TorqueLaw
 from drake_singular.laws.chang_khatib import ChangKhatibLaw
 from drake_singular.laws.tracking import checked_gains
 from drake_singular.opspace import check_operational_point, check_plant
-from drake_singular.singularities import Puma560Singularities, SingularityModel
+from drake_singular.singularities import Puma560Singularities, SingularityModel, is_puma560
 
 INVALID_INPUT_MODES = ("raise", "hold")
 
@@ -88,8 +88,6 @@ def resolve_singularity_model(
     """``singularities``, or the default model: the analytic PUMA model for the PUMA 560
     with all six task rows, else the numeric one. It must be built on ``plant``."""
     if singularities is None:
-        from drake_singular.robots import is_puma560
-
         if is_puma560(plant) and len(task_rows) == 6:
             singularities = Puma560Singularities(plant)
         else:
