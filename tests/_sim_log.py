@@ -12,6 +12,7 @@ from __future__ import annotations
 import functools
 
 import numpy as np
+from _robots import puma_dh
 from pydrake.multibody.plant import AddMultibodyPlantSceneGraph, MultibodyPlant
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.controllers import InverseDynamicsController
@@ -23,10 +24,9 @@ from drake_singular.robots import add_puma560, joint_effort_limits
 
 TIME_STEP = 1e-3
 DURATION = 1.5
-# DH constants used by the closed-form measures (m).
-A2 = 0.4318
-A3 = 0.0203
-D4 = 0.4318
+# DH constants used by the closed-form measures (m), read from the model file.
+_DH = puma_dh()
+A2, A3, D4 = _DH.a2, _DH.a3, _DH.d4
 EPSILONS = (0.04, 0.04, 0.1)
 MEASURE_NAMES = ("elbow", "overhead", "wrist")
 

@@ -9,10 +9,10 @@ elbow's singular direction) records what each does there.
 from __future__ import annotations
 
 import dataclasses
-import math
 
 import numpy as np
 import pytest
+from _robots import puma_dh
 from pydrake.common.eigen_geometry import AngleAxis
 from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform, RotationMatrix
@@ -24,7 +24,6 @@ from drake_singular.laws.osc import (
     truncated_lambda,
 )
 from drake_singular.opspace import eval_opspace_terms
-from drake_singular.robots import get_robot
 from drake_singular.scenarios import load_scenario
 from drake_singular.scenarios.controllers import CONTROLLERS
 from drake_singular.scenarios.run import run_scenario
@@ -40,13 +39,13 @@ OSC_EXACT_WHEN_REGULAR = ("osc_pinv", "osc_adaptive_dls", "osc_truncated")
 Q_REGULAR = np.array([0.2, 0.5, -0.6, 0.3, 0.9, 0.2])
 V_REGULAR = np.array([0.1, -0.2, 0.15, 0.3, -0.1, 0.2])
 # Elbow and wrist locks together (the start of elbow_wrist_exit).
-Q_LOCK = np.array([0.0, 0.3, math.atan2(-0.4318, 0.0203), 0.0, 0.0, 0.0])
+Q_LOCK = np.array([0.0, 0.3, puma_dh().q3_elbow_lock, 0.0, 0.0, 0.0])
 
 
 @pytest.fixture(scope="module")
-def setup():
+def setup(puma_plant):
     scenario = load_scenario("elbow_wrist_exit")
-    plant = get_robot("puma560").make_plant()
+    plant = puma_plant
     frame = plant.GetFrameByName("link6")
     return scenario, plant, frame, effort_limits_of(plant)
 

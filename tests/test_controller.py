@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 import pytest
+from _robots import puma_dh
 from pydrake.math import RigidTransform
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.analysis import Simulator
@@ -24,26 +25,18 @@ from drake_singular.systems.controller import (
     add_singularity_controller,
 )
 
-Q3_STAR = math.atan2(-0.4318, 0.0203)
+Q3_STAR = puma_dh().q3_elbow_lock
 LIMITS = np.array([97.6, 186.4, 89.4, 24.2, 20.1, 21.3])
 
 
-@pytest.fixture(scope="module")
-def plant():
-    p = MultibodyPlant(0.0)
-    ds.add_puma560(p)
-    p.Finalize()
-    return p
-
-
-def _controller(plant, **kw):
-    return SingularityController(plant, plant.GetFrameByName("link6"), **kw)
+def _controller(puma_plant, **kw):
+    return SingularityController(puma_plant, puma_plant.GetFrameByName("link6"), **kw)
 
 
 ZERO6 = np.zeros(6)
 
 
-def _eval(ctrl, plant, q, v, X_d, V_d=ZERO6, A_d=ZERO6, output="actuation"):
+def _eval(ctrl, puma_plant, q, v, X_d, V_d=ZERO6, A_d=ZERO6, output="actuation"):
     ctx = ctrl.CreateDefaultContext()
     ctrl.GetInputPort("estimated_state").FixValue(ctx, np.r_[q, v])
     ctrl.GetInputPort("X_WE_desired").FixValue(ctx, X_d)
@@ -52,14 +45,16 @@ def _eval(ctrl, plant, q, v, X_d, V_d=ZERO6, A_d=ZERO6, output="actuation"):
     return ctrl.GetOutputPort(output).Eval(ctx), ctx
 
 
-def _pose(plant, q):
-    ctx = plant.CreateDefaultContext()
-    plant.SetPositions(ctx, q)
-    return plant.CalcRelativeTransform(ctx, plant.world_frame(), plant.GetFrameByName("link6"))
+def _pose(puma_plant, q):
+    ctx = puma_plant.CreateDefaultContext()
+    puma_plant.SetPositions(ctx, q)
+    return puma_plant.CalcRelativeTransform(
+        ctx, puma_plant.world_frame(), puma_plant.GetFrameByName("link6")
+    )
 
 
-def test_ports_are_named_as_documented(plant):
-    ctrl = _controller(plant)
+def test_ports_are_named_as_documented(puma_plant):
+    ctrl = _controller(puma_plant)
     inputs = {ctrl.get_input_port(i).get_name() for i in range(ctrl.num_input_ports())}
     outputs = {ctrl.get_output_port(i).get_name() for i in range(ctrl.num_output_ports())}
     assert inputs == {"estimated_state", "X_WE_desired", "V_WE_desired", "A_WE_desired"}
@@ -67,22 +62,22 @@ def test_ports_are_named_as_documented(plant):
     assert ctrl.singularity_names() == ("elbow", "overhead", "wrist")
 
 
-def test_plain_osc_away_from_singularities(plant):
+def test_plain_osc_away_from_singularities(puma_plant):
     """Outside every neighbourhood the torque is Jᵀ(Λ F* + μ) + g exactly."""
     rng = np.random.default_rng(3)
     gains = ControllerGains()
-    ctrl = _controller(plant, gains=gains, effort_limits=np.full(6, 1e6))  # no clipping here
-    ctx = plant.CreateDefaultContext()
+    ctrl = _controller(puma_plant, gains=gains, effort_limits=np.full(6, 1e6))  # no clipping here
+    ctx = puma_plant.CreateDefaultContext()
     q = np.array([0.2, 0.6, -0.4, 0.3, 0.9, -0.2])  # s_e = 0.39 m, s_o = 0.15 m, s5 = 0.78
     v = rng.normal(scale=0.3, size=6)
-    X_d = _pose(plant, q + 0.01)
+    X_d = _pose(puma_plant, q + 0.01)
     V_d, A_d = rng.normal(size=6) * 0.1, rng.normal(size=6) * 0.1
-    tau, cctx = _eval(ctrl, plant, q, v, X_d, V_d, A_d)
+    tau, cctx = _eval(ctrl, puma_plant, q, v, X_d, V_d, A_d)
     active = ctrl.GetOutputPort("singularity_active").Eval(cctx)
     assert not np.any(active)
-    plant.SetPositions(ctx, q)
-    plant.SetVelocities(ctx, v)
-    t = eval_opspace_terms(plant, ctx, plant.GetFrameByName("link6"))
+    puma_plant.SetPositions(ctx, q)
+    puma_plant.SetVelocities(ctx, v)
+    t = eval_opspace_terms(puma_plant, ctx, puma_plant.GetFrameByName("link6"))
     e = pose_error(X_d, t.X_WE)
     Kp = np.r_[[gains.kp_orientation] * 3, [gains.kp_position] * 3]
     Kd = np.r_[[gains.kd_orientation] * 3, [gains.kd_position] * 3]
@@ -106,15 +101,15 @@ def test_plain_osc_away_from_singularities(plant):
         (0.0, 0.3, Q3_STAR, 0.4, 0.6, 0.2),  # elbow
     ],
 )
-def test_exact_singularities_give_finite_bounded_torques(plant, q):
-    ctrl = _controller(plant)
+def test_exact_singularities_give_finite_bounded_torques(puma_plant, q):
+    ctrl = _controller(puma_plant)
     rng = np.random.default_rng(0)
-    X = _pose(plant, q)
+    X = _pose(puma_plant, q)
     for _ in range(5):
         X_d = RigidTransform(X.rotation(), X.translation() + rng.normal(scale=0.05, size=3))
         tau, ctx = _eval(
             ctrl,
-            plant,
+            puma_plant,
             np.array(q),
             rng.normal(scale=0.5, size=6),
             X_d,
@@ -129,22 +124,22 @@ def test_exact_singularities_give_finite_bounded_torques(plant, q):
     assert np.all(active[exact] == 1.0)
 
 
-def test_reduced_task_is_decoupled_inside_the_neighbourhood(plant):
+def test_reduced_task_is_decoupled_inside_the_neighbourhood(puma_plant):
     """Deep inside (w = 1) the rows the strategy keeps get exactly Eᵀ F*, whatever the
     null-space strategies do: J_r v̇ + J̇_r v = Eᵀ F* with the plant's own dynamics."""
     gains = ControllerGains()
-    ctrl = _controller(plant, gains=gains, effort_limits=np.full(6, 1e6))
+    ctrl = _controller(puma_plant, gains=gains, effort_limits=np.full(6, 1e6))
     q = np.array([0.0, 0.3, Q3_STAR + 0.01, 0.2, 0.02, 0.0])  # s_e ≈ 4 mm, s5 = 0.02
     v = np.array([0.05, -0.1, 0.2, 0.1, -0.05, 0.1])
-    X = _pose(plant, q)
+    X = _pose(puma_plant, q)
     X_d = RigidTransform(X.rotation(), X.translation() + [0.002, -0.001, 0.003])
     V_d = np.array([0.0, 0.01, 0.0, 0.02, 0.0, -0.01])
-    tau, cctx = _eval(ctrl, plant, q, v, X_d, V_d)
-    ctx = plant.CreateDefaultContext()
-    plant.SetPositions(ctx, q)
-    plant.SetVelocities(ctx, v)
-    t = eval_opspace_terms(plant, ctx, plant.GetFrameByName("link6"))
-    sings = Puma560Singularities(plant).analyze(plant, ctx, v)
+    tau, cctx = _eval(ctrl, puma_plant, q, v, X_d, V_d)
+    ctx = puma_plant.CreateDefaultContext()
+    puma_plant.SetPositions(ctx, q)
+    puma_plant.SetVelocities(ctx, v)
+    t = eval_opspace_terms(puma_plant, ctx, puma_plant.GetFrameByName("link6"))
+    sings = Puma560Singularities(puma_plant).analyze(puma_plant, ctx, v)
     act = [s for s in sings if s.active]
     assert [s.name for s in act] == ["elbow", "wrist"]
     J_r, E, _ = reduced_jacobian(t.J, [s.direction for s in act], [s.kind for s in act])
@@ -158,23 +153,23 @@ def test_reduced_task_is_decoupled_inside_the_neighbourhood(plant):
     assert abs(sings[0].gradient @ vdot) > 1e-3
 
 
-def test_hand_over_is_continuous_across_the_boundary(plant):
+def test_hand_over_is_continuous_across_the_boundary(puma_plant):
     """The torque is continuous where the elbow and wrist weights switch on or saturate:
     a 1e-7 rad change of q across |s| = ε and |s| = βε changes τ by < 1e-4 N·m."""
-    ctrl = _controller(plant)
-    model = Puma560Singularities(plant)
+    ctrl = _controller(puma_plant)
+    model = Puma560Singularities(puma_plant)
     eps_e, beta = model.epsilons["elbow"], ControllerGains().blend
     base = np.array([0.0, 0.3, 0.0, 0.1, 0.5, 0.0])
-    X_d = _pose(plant, base.copy() + [0, 0, Q3_STAR + 0.1, 0, 0, 0])
+    X_d = _pose(puma_plant, base.copy() + [0, 0, Q3_STAR + 0.1, 0, 0, 0])
     v = np.array([0.0, 0.1, -0.2, 0.0, 0.1, 0.0])
     for s_target in (eps_e, beta * eps_e):
         # q3 where s_e = d4 c3 + a3 s3 = s_target (on the bent side of the lock)
-        q3 = Q3_STAR + math.asin(s_target / math.hypot(0.4318, 0.0203))
+        q3 = Q3_STAR + math.asin(s_target / puma_dh().l3)
         taus = []
         for dq in (-1e-7, 1e-7):
             q = base.copy()
             q[2] = q3 + dq
-            taus.append(_eval(ctrl, plant, q, v, X_d)[0])
+            taus.append(_eval(ctrl, puma_plant, q, v, X_d)[0])
         assert np.max(np.abs(taus[1] - taus[0])) < 1e-4
 
 
@@ -219,24 +214,24 @@ def test_composed_into_a_users_diagram():
     assert np.max(np.linalg.norm(e[:3], axis=0)) < 5e-3  # rad
 
 
-def test_bad_construction_arguments(plant):
+def test_bad_construction_arguments(puma_plant):
     unfinalized = MultibodyPlant(0.0)
     ds.add_puma560(unfinalized)
     with pytest.raises(ValueError, match="finalized"):
         SingularityController(unfinalized, unfinalized.GetFrameByName("link6"))
     with pytest.raises(ValueError, match="kp_position"):
-        _controller(plant, gains=ControllerGains(kp_position=-1.0))
+        _controller(puma_plant, gains=ControllerGains(kp_position=-1.0))
     with pytest.raises(ValueError, match="kd_orientation"):
-        _controller(plant, gains=ControllerGains(kd_orientation=float("nan")))
+        _controller(puma_plant, gains=ControllerGains(kd_orientation=float("nan")))
     with pytest.raises(ValueError, match="posture"):
-        _controller(plant, postures={"elbow": 0.5})
+        _controller(puma_plant, postures={"elbow": 0.5})
     with pytest.raises(ValueError, match="p_EoEp_E"):
-        _controller(plant, p_EoEp_E=(0.0, 0.0))
+        _controller(puma_plant, p_EoEp_E=(0.0, 0.0))
     with pytest.raises(ValueError, match="epsilon"):
-        Puma560Singularities(plant, epsilons={"elbow": 0.0})
+        Puma560Singularities(puma_plant, epsilons={"elbow": 0.0})
 
 
-def test_a_law_is_handed_to_the_one_controller(plant):
+def test_a_law_is_handed_to_the_one_controller(puma_plant):
     """law=None is the Chang–Khatib law; a TorqueLaw instance or a factory runs in the
     same LeafSystem (same ports); the tick's result is public."""
     from drake_singular.laws.chang_khatib import ChangKhatibLaw
@@ -244,24 +239,26 @@ def test_a_law_is_handed_to_the_one_controller(plant):
     from drake_singular.systems.osc import DampedOsc
     from drake_singular.systems.ports import OUTPUT_NAMES
 
-    ours = _controller(plant)
-    assert isinstance(ours.law(), ChangKhatibLaw) and ours.plant() is plant
+    ours = _controller(puma_plant)
+    assert isinstance(ours.law(), ChangKhatibLaw) and ours.plant() is puma_plant
     law = DampedOscLaw(
         effort_limits=ours.effort_limits(), characteristic_length=0.625, damping=0.05
     )
-    theirs = _controller(plant, law=law)
+    theirs = _controller(puma_plant, law=law)
     assert theirs.law() is law
-    baseline = DampedOsc(plant, plant.GetFrameByName("link6"), characteristic_length=0.625)
+    baseline = DampedOsc(
+        puma_plant, puma_plant.GetFrameByName("link6"), characteristic_length=0.625
+    )
     assert type(baseline.law()) is DampedOscLaw and isinstance(baseline, SingularityController)
     q = np.array([0.2, 0.5, -0.6, 0.3, 0.9, 0.2])
     v = np.array([0.1, -0.2, 0.15, 0.3, -0.1, 0.2])
-    X_d = _pose(plant, q + 0.01)
-    tau_a, _ = _eval(theirs, plant, q, v, X_d)
-    tau_b, ctx = _eval(baseline, plant, q, v, X_d)
+    X_d = _pose(puma_plant, q + 0.01)
+    tau_a, _ = _eval(theirs, puma_plant, q, v, X_d)
+    tau_b, ctx = _eval(baseline, puma_plant, q, v, X_d)
     np.testing.assert_array_equal(tau_a, tau_b)
     r = baseline.tick_result(ctx)
     np.testing.assert_array_equal(r.tau, tau_b)  # B = I on the PUMA
     names = [baseline.get_output_port(i).get_name() for i in range(baseline.num_output_ports())]
     assert tuple(names) == OUTPUT_NAMES
     with pytest.raises(ValueError, match="gains, postures and effort_limits configure"):
-        _controller(plant, law=law, gains=ControllerGains())
+        _controller(puma_plant, law=law, gains=ControllerGains())

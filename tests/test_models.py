@@ -77,11 +77,6 @@ def make_plant(add_robot, **kwargs):
     return plant
 
 
-@pytest.fixture(scope="module")
-def puma():
-    return make_plant(add_puma560)
-
-
 def puma_context(plant, pose):
     context = plant.CreateDefaultContext()
     plant.SetPositions(context, PUMA560_POSES[pose])
@@ -92,19 +87,19 @@ def puma_context(plant, pose):
 
 
 @pytest.mark.parametrize("pose", FLANGE_W)
-def test_puma_flange_position(puma, pose):
-    context = puma_context(puma, pose)
-    p_W6 = puma.GetBodyByName("link6").EvalPoseInWorld(context).translation()
+def test_puma_flange_position(puma_plant, pose):
+    context = puma_context(puma_plant, pose)
+    p_W6 = puma_plant.GetBodyByName("link6").EvalPoseInWorld(context).translation()
     np.testing.assert_allclose(p_W6, FLANGE_W[pose], rtol=0, atol=1e-4)
 
 
-def test_puma_gravity_torques_at_qn(puma):
-    g = -puma.CalcGravityGeneralizedForces(puma_context(puma, "qn"))
+def test_puma_gravity_torques_at_qn(puma_plant):
+    g = -puma_plant.CalcGravityGeneralizedForces(puma_context(puma_plant, "qn"))
     np.testing.assert_allclose(g, GRAVITY_QN, rtol=0, atol=1e-3)
 
 
-def test_puma_mass_matrix_at_qn(puma):
-    M = puma.CalcMassMatrix(puma_context(puma, "qn"))
+def test_puma_mass_matrix_at_qn(puma_plant):
+    M = puma_plant.CalcMassMatrix(puma_context(puma_plant, "qn"))
     assert np.linalg.norm(M - M_QN) <= 0.01 * np.linalg.norm(M_QN)
     np.testing.assert_allclose(M, M_QN, rtol=0, atol=5e-3)
 
@@ -120,15 +115,15 @@ def reflected_rotor_inertia(plant):
     return reflected
 
 
-def test_puma_reflected_rotor_inertia(puma):
+def test_puma_reflected_rotor_inertia(puma_plant):
     expected = np.array(JM) * np.array(GEAR) ** 2
-    np.testing.assert_allclose(reflected_rotor_inertia(puma), expected, rtol=1e-9)
+    np.testing.assert_allclose(reflected_rotor_inertia(puma_plant), expected, rtol=1e-9)
     np.testing.assert_allclose(
         expected, (0.78403, 2.32481, 0.57687, 0.19079, 0.17071, 0.19406), atol=1e-5
     )
 
 
-def test_puma_rigid_body_mass_matrix_diagonal(puma):
+def test_puma_rigid_body_mass_matrix_diagonal(puma_plant):
     """Rigid-body diagonal of M(qn) = table, except where the inertia repairs act.
 
     The repairs (model header): link1 gets mass 1e-3 kg on joint 1's axis and
@@ -137,12 +132,12 @@ def test_puma_rigid_body_mass_matrix_diagonal(puma):
     moving link3 about an axis with a component along z3, so M₁₁ alone changes, by
     ΔIzz·(z₀·z₃)².
     """
-    context = puma_context(puma, "qn")
-    rigid = np.diag(puma.CalcMassMatrix(context)) - reflected_rotor_inertia(puma)
+    context = puma_context(puma_plant, "qn")
+    rigid = np.diag(puma_plant.CalcMassMatrix(context)) - reflected_rotor_inertia(puma_plant)
     np.testing.assert_allclose(rigid[1:], M_QN_RIGID_DIAGONAL[1:], rtol=0, atol=1e-5)
 
-    link3 = puma.GetBodyByName("link3")
-    joint4 = puma.GetJointByName("joint4")
+    link3 = puma_plant.GetBodyByName("link3")
+    joint4 = puma_plant.GetJointByName("joint4")
     z3_L3 = joint4.frame_on_parent().GetFixedPoseInBodyFrame().rotation() @ joint4.revolute_axis()
     M_L3o = link3.default_spatial_inertia()
     I_L3cm = M_L3o.Shift(M_L3o.get_com()).CalcRotationalInertia().CopyToFullMatrix3()
@@ -153,9 +148,9 @@ def test_puma_rigid_body_mass_matrix_diagonal(puma):
     assert rigid[0] == pytest.approx(expected_m11, abs=1e-5)
 
 
-def test_puma_inertias_are_physically_valid(puma):
+def test_puma_inertias_are_physically_valid(puma_plant):
     for name in ["link1", "link2", "link3", "link4", "link5", "link6"]:
-        M = puma.GetBodyByName(name).default_spatial_inertia()
+        M = puma_plant.GetBodyByName(name).default_spatial_inertia()
         assert M.IsPhysicallyValid(), name
 
 
@@ -177,11 +172,14 @@ def test_the_log_capture_sees_the_published_link3_inertia():
     assert any("warning" in r.getMessage().lower() for r in records)
 
 
-def test_puma_effort_limits(puma):
-    assert puma.num_actuators() == 6
-    names = [puma.get_joint_actuator(i).joint().name() for i in puma.GetJointActuatorIndices()]
+def test_puma_effort_limits(puma_plant):
+    assert puma_plant.num_actuators() == 6
+    names = [
+        puma_plant.get_joint_actuator(i).joint().name()
+        for i in puma_plant.GetJointActuatorIndices()
+    ]
     assert names == list(PUMA560_JOINT_NAMES)
-    np.testing.assert_allclose(joint_effort_limits(puma), EFFORT_LIMITS, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(joint_effort_limits(puma_plant), EFFORT_LIMITS, rtol=0, atol=1e-12)
 
 
 def joint_damping(plant):
@@ -223,35 +221,32 @@ def test_puma_is_found_through_the_package_map():
 # --- 3R planar arm --------------------------------------------------------------------
 
 
-@pytest.fixture(scope="module")
-def arm3r():
-    return make_plant(add_planar_3r)
+def test_3r_has_three_actuated_joints(planar_3r_plant):
+    assert planar_3r_plant.num_positions() == planar_3r_plant.num_velocities() == 3
+    assert planar_3r_plant.num_actuators() == 3
+    np.testing.assert_array_equal(planar_3r_plant.MakeActuationMatrix(), np.eye(3))
 
 
-def test_3r_has_three_actuated_joints(arm3r):
-    assert arm3r.num_positions() == arm3r.num_velocities() == 3
-    assert arm3r.num_actuators() == 3
-    np.testing.assert_array_equal(arm3r.MakeActuationMatrix(), np.eye(3))
-
-
-def test_3r_end_effector_at_the_tip(arm3r):
-    context = arm3r.CreateDefaultContext()
-    p_WE = arm3r.GetBodyByName("ee").EvalPoseInWorld(context).translation()
+def test_3r_end_effector_at_the_tip(planar_3r_plant):
+    context = planar_3r_plant.CreateDefaultContext()
+    p_WE = planar_3r_plant.GetBodyByName("ee").EvalPoseInWorld(context).translation()
     assert np.linalg.norm(p_WE) == pytest.approx(1.5, abs=1e-12)
     np.testing.assert_allclose(p_WE, (1.5, 0, 0), atol=1e-12)
     # Fully folded back (q2 = q3 = π) the tip is at 0.6 − 0.5 + 0.4 m.
-    arm3r.SetPositions(context, (0.3, np.pi, np.pi))
-    p_WE = arm3r.GetBodyByName("ee").EvalPoseInWorld(context).translation()
+    planar_3r_plant.SetPositions(context, (0.3, np.pi, np.pi))
+    p_WE = planar_3r_plant.GetBodyByName("ee").EvalPoseInWorld(context).translation()
     assert np.linalg.norm(p_WE) == pytest.approx(0.5, abs=1e-12)
 
 
-def test_3r_moves_in_a_horizontal_plane(arm3r):
+def test_3r_moves_in_a_horizontal_plane(planar_3r_plant):
     rng = np.random.default_rng(3)
-    context = arm3r.CreateDefaultContext()
+    context = planar_3r_plant.CreateDefaultContext()
     for _ in range(20):
-        arm3r.SetPositions(context, rng.uniform(-np.pi, np.pi, size=3))
-        np.testing.assert_allclose(arm3r.CalcGravityGeneralizedForces(context), 0, atol=1e-12)
-        assert arm3r.GetBodyByName("ee").EvalPoseInWorld(context).translation()[2] == 0
+        planar_3r_plant.SetPositions(context, rng.uniform(-np.pi, np.pi, size=3))
+        np.testing.assert_allclose(
+            planar_3r_plant.CalcGravityGeneralizedForces(context), 0, atol=1e-12
+        )
+        assert planar_3r_plant.GetBodyByName("ee").EvalPoseInWorld(context).translation()[2] == 0
 
 
 def test_two_robots_in_one_plant():

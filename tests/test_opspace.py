@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from pydrake.multibody.plant import MultibodyPlant
+from _robots import puma_factors
 from pydrake.multibody.tree import MultibodyForces
 
 from drake_singular.opspace import (
@@ -27,10 +27,8 @@ from drake_singular.opspace import (
     p_gravity,
     pinv_null_space_projector,
 )
-from drake_singular.robots import add_planar_3r, add_puma560, joint_effort_limits
+from drake_singular.robots import joint_effort_limits
 
-# Corke's toolbox DH lengths of the PUMA 560 (m), for the factored det J of method.md.
-A2, A3, D4 = 0.4318, 0.0203, 0.4318
 NUM_SAMPLES = 120
 SEED = 1995
 
@@ -41,22 +39,10 @@ PUMA_TASKS = {
 }
 
 
-def singularity_factors(q):
-    """(s_e, s_o, s_w) of method.md: elbow, overhead and wrist factors of det J."""
-    c2, c3, s3 = np.cos(q[1]), np.cos(q[2]), np.sin(q[2])
-    c23, s23 = np.cos(q[1] + q[2]), np.sin(q[1] + q[2])
-    s_e = D4 * c3 + A3 * s3
-    s_o = A2 * c2 + A3 * c23 - D4 * s23
-    return s_e, s_o, np.sin(q[4])
-
-
-def continuous_plant(add_robot):
-    plant = MultibodyPlant(0.0)
-    add_robot(plant)
-    plant.Finalize()
-    B = plant.MakeActuationMatrix()
-    assert np.array_equal(B, np.eye(plant.num_velocities())), "actuators in joint order"
-    return plant
+def test_actuators_are_in_joint_order(puma_plant, planar_3r_plant):
+    for plant in (puma_plant, planar_3r_plant):
+        B = plant.MakeActuationMatrix()
+        assert np.array_equal(B, np.eye(plant.num_velocities())), "actuators in joint order"
 
 
 def forward_dynamics(plant, context, Gamma):
@@ -73,36 +59,31 @@ def rel(a, b):
 
 
 @pytest.fixture(scope="module")
-def puma():
-    return continuous_plant(add_puma560)
-
-
-@pytest.fixture(scope="module")
-def puma_samples(puma):
+def puma_samples(puma_plant, puma_dh):
     """NUM_SAMPLES regular configurations within the joint limits, with random velocities."""
     rng = np.random.default_rng(SEED)
-    lower, upper = puma.GetPositionLowerLimits(), puma.GetPositionUpperLimits()
-    context = puma.CreateDefaultContext()
-    frame_E = puma.GetFrameByName("link6")
+    lower, upper = puma_plant.GetPositionLowerLimits(), puma_plant.GetPositionUpperLimits()
+    context = puma_plant.CreateDefaultContext()
+    frame_E = puma_plant.GetFrameByName("link6")
     samples = []
     while len(samples) < NUM_SAMPLES:
         q = rng.uniform(lower, upper)
-        s_e, s_o, s_w = singularity_factors(q)
+        s_e, s_o, s_w = puma_factors(q, puma_dh)
         if abs(s_w) < 0.1 or abs(s_e) < 0.05 or abs(s_o) < 0.05:
             continue
         v = rng.normal(scale=0.5, size=6)
-        puma.SetPositions(context, q)
-        puma.SetVelocities(context, v)
-        samples.append((q, v, eval_opspace_terms(puma, context, frame_E)))
+        puma_plant.SetPositions(context, q)
+        puma_plant.SetVelocities(context, v)
+        samples.append((q, v, eval_opspace_terms(puma_plant, context, frame_E)))
     return samples
 
 
-def test_samples_are_regular_with_the_factored_determinant(puma_samples):
+def test_samples_are_regular_with_the_factored_determinant(puma_samples, puma_dh):
     # Drake's rows are [ω; v], the toolbox's [v; ω]: three row swaps flip the sign.
     for q, _, T in puma_samples:
-        s_e, s_o, s_w = singularity_factors(q)
-        expected = -A2 * s_e * s_o * s_w
-        assert abs(expected) > A2 * 0.05 * 0.05 * 0.1
+        s_e, s_o, s_w = puma_factors(q, puma_dh)
+        expected = -puma_dh.a2 * s_e * s_o * s_w
+        assert abs(expected) > puma_dh.a2 * 0.05 * 0.05 * 0.1
         assert np.linalg.det(T.J) == pytest.approx(expected, rel=1e-9)
 
 
@@ -162,13 +143,13 @@ def test_pseudo_inverse_null_space_disturbs_the_task(puma_samples, task):
     assert min(ratios) >= 1e-3, f"min {min(ratios):.3g}, median {np.median(ratios):.3g}"
 
 
-def test_closed_loop_full_task_follows_f_star(puma, puma_samples):
+def test_closed_loop_full_task_follows_f_star(puma_plant, puma_samples):
     """Γ = Jᵀ(Λ F* + μ + p) through Drake's forward dynamics gives J v̇ + J̇v = F*."""
     rng = np.random.default_rng(SEED + 2)
-    context = puma.CreateDefaultContext()
+    context = puma_plant.CreateDefaultContext()
     for q, v, T in puma_samples:
-        puma.SetPositions(context, q)
-        puma.SetVelocities(context, v)
+        puma_plant.SetPositions(context, q)
+        puma_plant.SetVelocities(context, v)
         F_star = rng.normal(scale=0.2, size=6)  # rad/s², m/s²
         Lambda = lambda_(T.J, T.A)
         Jbar = dynamically_consistent_inverse(T.J, T.A, Lambda=Lambda)
@@ -177,10 +158,10 @@ def test_closed_loop_full_task_follows_f_star(puma, puma_samples):
             + mu(T.J, T.A, T.b, T.Jdotv, Lambda=Lambda, Jbar=Jbar)
             + p_gravity(T.J, T.A, T.g, Jbar=Jbar)
         )
-        vdot = forward_dynamics(puma, context, Gamma)
+        vdot = forward_dynamics(puma_plant, context, Gamma)
         assert rel(T.J @ vdot + T.Jdotv - F_star, F_star) <= 1e-8
         # Consistency with Drake's inverse dynamics: A v̇ + b + g = Γ.
-        tau_id = puma.CalcInverseDynamics(context, vdot, MultibodyForces(puma)) + T.g
+        tau_id = puma_plant.CalcInverseDynamics(context, vdot, MultibodyForces(puma_plant)) + T.g
         assert rel(tau_id - Gamma, Gamma) <= 1e-10
 
 
@@ -209,9 +190,9 @@ def _closed_loop_with_null_torque(plant, context, q, v, T, rows, projector, F_st
 
 
 @pytest.mark.parametrize("task", PUMA_TASKS)
-def test_closed_loop_redundant_task_ignores_null_space_torque(puma, puma_samples, task):
+def test_closed_loop_redundant_task_ignores_null_space_torque(puma_plant, puma_samples, task):
     rng = np.random.default_rng(SEED + 3)
-    context = puma.CreateDefaultContext()
+    context = puma_plant.CreateDefaultContext()
     rows = PUMA_TASKS[task]
     errors = {"dyn": [], "pinv": []}
     for q, v, T in puma_samples:
@@ -220,7 +201,7 @@ def test_closed_loop_redundant_task_ignores_null_space_torque(puma, puma_samples
         Gamma0 = rng.normal(scale=2.0, size=6)  # N·m
         for projector in errors:
             err, _ = _closed_loop_with_null_torque(
-                puma, context, q, v, T, rows, projector, F_star, Gamma0
+                puma_plant, context, q, v, T, rows, projector, F_star, Gamma0
             )
             errors[projector].append(err)
     assert max(errors["dyn"]) <= 1e-8  # measured ≤ 3e-13
@@ -233,22 +214,17 @@ def test_closed_loop_redundant_task_ignores_null_space_torque(puma, puma_samples
 
 
 @pytest.fixture(scope="module")
-def arm3r():
-    return continuous_plant(add_planar_3r)
-
-
-@pytest.fixture(scope="module")
-def arm3r_samples(arm3r):
+def arm3r_samples(planar_3r_plant):
     rng = np.random.default_rng(SEED + 4)
-    context = arm3r.CreateDefaultContext()
-    frame_E = arm3r.GetFrameByName("ee")
+    context = planar_3r_plant.CreateDefaultContext()
+    frame_E = planar_3r_plant.GetFrameByName("ee")
     samples = []
     while len(samples) < NUM_SAMPLES:
         q = rng.uniform(-np.pi, np.pi, size=3)
         v = rng.normal(scale=1.0, size=3)
-        arm3r.SetPositions(context, q)
-        arm3r.SetVelocities(context, v)
-        T = eval_opspace_terms(arm3r, context, frame_E)
+        planar_3r_plant.SetPositions(context, q)
+        planar_3r_plant.SetVelocities(context, v)
+        T = eval_opspace_terms(planar_3r_plant, context, frame_E)
         # Reject near the stretched/folded singularities of the x-y task.
         if np.linalg.svd(T.J[3:5], compute_uv=False).min() < 0.05:
             continue
@@ -294,9 +270,9 @@ def test_3r_identities_and_non_trivial_null_space(arm3r_samples):
     assert min(pinv_ratios) >= 1e-2, f"min {min(pinv_ratios):.3g}"
 
 
-def test_3r_closed_loop_ignores_null_space_torque(arm3r, arm3r_samples):
+def test_3r_closed_loop_ignores_null_space_torque(planar_3r_plant, arm3r_samples):
     rng = np.random.default_rng(SEED + 6)
-    context = arm3r.CreateDefaultContext()
+    context = planar_3r_plant.CreateDefaultContext()
     errors = {"dyn": [], "pinv": []}
     for q, v, T in arm3r_samples:
         assert np.abs(T.g).max() < 1e-12  # horizontal plane
@@ -304,13 +280,13 @@ def test_3r_closed_loop_ignores_null_space_torque(arm3r, arm3r_samples):
         Gamma0 = rng.normal(scale=2.0, size=3)
         for projector in errors:
             err, vdot = _closed_loop_with_null_torque(
-                arm3r, context, q, v, T, XY, projector, F_star, Gamma0
+                planar_3r_plant, context, q, v, T, XY, projector, F_star, Gamma0
             )
             errors[projector].append(err)
             if projector == "dyn":
                 # The null-space torque does move the arm: v̇ differs from the task-only one.
                 _, vdot0 = _closed_loop_with_null_torque(
-                    arm3r, context, q, v, T, XY, projector, F_star, 0 * Gamma0
+                    planar_3r_plant, context, q, v, T, XY, projector, F_star, 0 * Gamma0
                 )
                 assert np.linalg.norm(vdot - vdot0) > 1e-3
     assert max(errors["dyn"]) <= 1e-8  # measured ≤ 2e-13

@@ -33,14 +33,14 @@ import math
 
 import numpy as np
 import pytest
+from _robots import Arm
 from pydrake.math import RigidTransform
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
-from pydrake.multibody.tree import JacobianWrtVariable
 
 from drake_singular import cli
 from drake_singular.experiments.analysis import analyze_configuration, parse_q
-from drake_singular.robots import add_planar_3r, add_puma560, model_path
+from drake_singular.robots import model_path
 from drake_singular.singularities import (
     ROTATIONAL,
     TRANSLATIONAL,
@@ -55,63 +55,17 @@ WRIST = slice(3, 6)  # the wrist joints: null(J_v) at its generic rank
 
 
 # ----------------------------------------------------------------------------- robots
-class Arm:
-    """A finalized plant with a context and the Jacobian of one point."""
-
-    def __init__(self, plant, frame_name, rows=slice(0, 6)):
-        self.plant = plant
-        self.ctx = plant.CreateDefaultContext()
-        self.frame = plant.GetFrameByName(frame_name)
-        self.W = plant.world_frame()
-        self.rows = rows
-
-    def set(self, q):
-        self.plant.SetPositions(self.ctx, np.asarray(q, float))
-        return self.ctx
-
-    def J(self, q):
-        self.set(q)
-        J = self.plant.CalcJacobianSpatialVelocity(
-            self.ctx, JacobianWrtVariable.kV, self.frame, np.zeros(3), self.W, self.W
-        )
-        return J[self.rows]
-
-    def X(self, q):
-        self.set(q)
-        return self.plant.CalcRelativeTransform(self.ctx, self.W, self.frame)
-
-
-def _puma_plant(a3_zero=False):
+def _puma_plant_without_a3():
+    """A modified copy of the PUMA model with a3 = 0 (the forearm offset removed)."""
     plant = MultibodyPlant(0.0)
-    if a3_zero:
-        text = model_path("puma560.urdf").read_text()
-        joint4 = '<origin xyz="0.0203 0 0.15005" rpy="-1.5707963267948966 0 0"/>'
-        assert text.count(joint4) == 1, "joint4's origin carries a3"
-        text = text.replace(joint4, '<origin xyz="0 0 0.15005" rpy="-1.5707963267948966 0 0"/>')
-        Parser(plant).AddModelsFromString(text, "urdf")
-        plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("base"), RigidTransform())
-    else:
-        add_puma560(plant)
+    text = model_path("puma560.urdf").read_text()
+    joint4 = '<origin xyz="0.0203 0 0.15005" rpy="-1.5707963267948966 0 0"/>'
+    assert text.count(joint4) == 1, "joint4's origin carries a3"
+    text = text.replace(joint4, '<origin xyz="0 0 0.15005" rpy="-1.5707963267948966 0 0"/>')
+    Parser(plant).AddModelsFromString(text, "urdf")
+    plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("base"), RigidTransform())
     plant.Finalize()
     return plant
-
-
-@pytest.fixture(scope="module")
-def puma():
-    arm = Arm(_puma_plant(), "link6")
-    arm.model = Puma560Singularities(arm.plant)
-    arm.generic = GenericSingularities(arm.plant, arm.frame)
-    return arm
-
-
-@pytest.fixture(scope="module")
-def arm3r():
-    plant = MultibodyPlant(0.0)
-    add_planar_3r(plant)
-    plant.Finalize()
-    arm = Arm(plant, "ee", rows=[2, 3, 4])
-    arm.generic = GenericSingularities(plant, arm.frame, task_rows=(2, 3, 4))
-    return arm
 
 
 def analytic(arm, q):
@@ -277,7 +231,7 @@ def test_rank_counterexample_elbow_wrist_q4_07(puma, configs):
     assert np.linalg.norm(u @ J[:3] @ N) > 0.2  # 0.288
 
 
-def test_all_three_locks_rank_four_for_every_q4_and_three_without_a3(puma, configs):
+def test_all_three_locks_rank_four_for_every_q4_and_three_without_a3(puma, configs, puma_dh):
     """method.md's "minimum rank 3 above the base" needs a3 = 0. With the toolbox's
     a3 = 20.3 mm no q4 reaches it: σ4 ≥ 0.035 at all three exact locks."""
     q0 = np.array(configs["all_three"][0])
@@ -292,7 +246,7 @@ def test_all_three_locks_rank_four_for_every_q4_and_three_without_a3(puma, confi
     assert min(sigma4) > 0.035
 
     # the same arm with a3 = 0: search q4 for the rank-3 configuration
-    arm0 = Arm(_puma_plant(a3_zero=True), "link6")
+    arm0 = Arm(_puma_plant_without_a3(), "link6")
     arm0.model = Puma560Singularities(arm0.plant)
     assert arm0.model.a3 == 0.0
     q3s = math.atan2(-arm0.model.d4, 0.0)  # −π/2: forearm along the upper arm
@@ -312,7 +266,7 @@ def test_all_three_locks_rank_four_for_every_q4_and_three_without_a3(puma, confi
     # the wrist centre is then the highest point, at d3 from axis 1
     p = arm0.X(q_of(q4_best)).translation()
     assert np.hypot(p[0], p[1]) == pytest.approx(arm0.model.d3, abs=1e-12)
-    assert p[2] == pytest.approx(0.6718 + arm0.model.a2 + arm0.model.d4, abs=1e-12)
+    assert p[2] == pytest.approx(puma_dh.d1 + arm0.model.a2 + arm0.model.d4, abs=1e-12)
 
 
 # ----------------------------------------------------------------------- Type, in numbers
@@ -325,12 +279,12 @@ def _null_motion(puma, q, name):
     return S[name], n
 
 
-def test_type1_elbow_null_motion_moves_along_the_direction_at_second_order(puma, configs):
+def test_type1_elbow_null_motion_moves_along_the_direction_at_second_order(puma, configs, puma_dh):
     q = np.array(configs["elbow"][0])
     s, n = _null_motion(puma, q, "elbow")
     m = puma.model
     p0 = puma.X(q).translation()
-    R = np.linalg.norm(p0 - np.array([0, 0, 0.6718]))  # |p − o1|
+    R = np.linalg.norm(p0 - np.array([0, 0, puma_dh.d1]))  # |p − o1|
     expected = -m.a2 * m.l3 * n[2] ** 2 / R  # d²|p − o1|/dt² along n
     for h in (1e-2, 1e-3):
         pp, pm = puma.X(q + h * n).translation(), puma.X(q - h * n).translation()
@@ -456,14 +410,14 @@ def test_generic_agrees_on_the_translational_pair(puma, configs, name):
     assert all(G[n].measure <= 1e-12 for n in ("trans0", "trans1"))
 
 
-def test_generic_type_numbers_match_the_kinematic_identities(puma, configs):
+def test_generic_type_numbers_match_the_kinematic_identities(puma, configs, puma_dh):
     for name in ("elbow", "overhead"):
         q = np.array(configs[name][0])
         _, n = _null_motion(puma, q, name)
         tc = puma.generic.type_coefficients(puma.plant, puma.set(q))["trans0"]
         m = puma.model
         if name == "elbow":
-            R = np.linalg.norm(puma.X(q).translation() - np.array([0, 0, 0.6718]))
+            R = np.linalg.norm(puma.X(q).translation() - np.array([0, 0, puma_dh.d1]))
             assert tc.c2 == pytest.approx(m.a2 * m.l3 * n[2] ** 2 / R, rel=1e-5)
             assert tc.c2_dimensionless > 2 * tc.turn and tc.type == 1
         else:
@@ -516,32 +470,32 @@ def test_generic_derivatives_match_differences_and_the_svd_formula(puma):
 # --------------------------------------------------------------------------- 3R arm
 @pytest.mark.parametrize("q2", [0.0, math.pi])
 @pytest.mark.parametrize("q3", [-2.0, -0.5, 0.7, 2.5])
-def test_generic_3r_straight_and_folded_rotational_singularity(arm3r, q2, q3):
+def test_generic_3r_straight_and_folded_rotational_singularity(planar_3r, q2, q3):
     q = np.array([0.3, q2, q3])
-    G = {g.name: g for g in generic(arm3r, q)}
+    G = {g.name: g for g in generic(planar_3r, q)}
     rot = G["rot0"]
     assert rot.measure <= 1e-12 and rot.active
     assert np.allclose(rot.direction, [0, 0, 1, 0, 0, 0])
     assert rot.type == 1 and rot.kind == ROTATIONAL
     assert not G["trans0"].active  # the point itself can move in the plane
-    assert rank(arm3r.J(q))[0] == 2
+    assert rank(planar_3r.J(q))[0] == 2
     # det of the (ωz, vx, vy) Jacobian is l1·l2·sin q2: zero for any q3
-    assert abs(np.linalg.det(arm3r.J(q))) <= 1e-12
+    assert abs(np.linalg.det(planar_3r.J(q))) <= 1e-12
 
 
-def test_generic_3r_rotational_type1_second_order_coefficient(arm3r):
+def test_generic_3r_rotational_type1_second_order_coefficient(planar_3r):
     """Follow the null-space curve that holds the tip (Newton back onto p0) and measure
     the tip angle's second derivative: it equals the model's c2; first order is 0."""
     q = np.array([0.3, 0.0, 0.7])
-    tc = arm3r.generic.type_coefficients(arm3r.plant, arm3r.set(q))["rot0"]
-    p0 = arm3r.X(q).translation()[:2]
-    n = np.linalg.svd(arm3r.J(q)[1:])[2][-1]
+    tc = planar_3r.generic.type_coefficients(planar_3r.plant, planar_3r.set(q))["rot0"]
+    p0 = planar_3r.X(q).translation()[:2]
+    n = np.linalg.svd(planar_3r.J(q)[1:])[2][-1]
 
     def held(t):
         x = q + t * n
         for _ in range(20):
-            dp = arm3r.X(x).translation()[:2] - p0
-            Jv = arm3r.J(x)[1:]
+            dp = planar_3r.X(x).translation()[:2] - p0
+            Jv = planar_3r.J(x)[1:]
             x = x - Jv.T @ np.linalg.solve(Jv @ Jv.T, dp)
         return x
 
@@ -554,14 +508,14 @@ def test_generic_3r_rotational_type1_second_order_coefficient(arm3r):
     assert tc.turn == 0.0 and tc.type == 1
 
 
-def test_generic_3r_fully_stretched_radial_singularity(arm3r):
-    G = {g.name: g for g in generic(arm3r, [0.4, 0.0, 0.0])}
+def test_generic_3r_fully_stretched_radial_singularity(planar_3r):
+    G = {g.name: g for g in generic(planar_3r, [0.4, 0.0, 0.0])}
     t = G["trans0"]
     assert t.measure <= 1e-12 and t.active and t.type == 1
     assert t.axis == pytest.approx([math.cos(0.4), math.sin(0.4), 0.0], abs=1e-12)  # outward
-    regular = {g.name: g for g in generic(arm3r, [0.4, 1.0, -0.6])}
+    regular = {g.name: g for g in generic(planar_3r, [0.4, 1.0, -0.6])}
     assert not any(g.active for g in regular.values())
-    assert rank(arm3r.J([0.4, 1.0, -0.6]))[0] == 3
+    assert rank(planar_3r.J([0.4, 1.0, -0.6]))[0] == 3
 
 
 # ------------------------------------------------------------------- construction errors
@@ -582,9 +536,9 @@ def test_generic_rejects_bad_arguments(puma, kwargs, message):
         GenericSingularities(puma.plant, puma.frame, **kwargs)
 
 
-def test_generic_rejects_a_task_larger_than_the_arm(arm3r):
+def test_generic_rejects_a_task_larger_than_the_arm(planar_3r):
     with pytest.raises(ValueError, match=r"\(2, 3, 4\)"):
-        GenericSingularities(arm3r.plant, arm3r.frame)
+        GenericSingularities(planar_3r.plant, planar_3r.frame)
 
 
 # --------------------------------------------------------------------------------- CLI

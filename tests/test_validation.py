@@ -33,18 +33,8 @@ from drake_singular.systems.controller import SingularityController
 
 
 @pytest.fixture(scope="module")
-def puma():
-    return get_robot("puma560").make_plant()
-
-
-@pytest.fixture(scope="module")
 def other_puma():
     return get_robot("puma560").make_plant()
-
-
-@pytest.fixture(scope="module")
-def planar():
-    return get_robot("planar_3r").make_plant()
 
 
 def controller(plant, **kw):
@@ -59,40 +49,42 @@ def test_unfinalized_plant_is_rejected():
         SingularityController(plant, plant.GetFrameByName("link6"))
 
 
-def test_not_a_plant_is_rejected(puma):
+def test_not_a_plant_is_rejected(puma_plant):
     with pytest.raises(ValueError, match="MultibodyPlant, got NoneType"):
-        SingularityController(None, puma.GetFrameByName("link6"))
+        SingularityController(None, puma_plant.GetFrameByName("link6"))
     with pytest.raises(ValueError, match="Frame, got str"):
-        SingularityController(puma, "link6")
+        SingularityController(puma_plant, "link6")
 
 
-def test_frame_of_another_plant_with_the_same_name_is_rejected(puma, other_puma):
+def test_frame_of_another_plant_with_the_same_name_is_rejected(puma_plant, other_puma):
     frame = other_puma.GetFrameByName("link6")
-    assert frame.name() == puma.GetFrameByName("link6").name()
-    assert frame.index() == puma.GetFrameByName("link6").index()  # same index, too
+    assert frame.name() == puma_plant.GetFrameByName("link6").name()
+    assert frame.index() == puma_plant.GetFrameByName("link6").index()  # same index, too
     with pytest.raises(ValueError, match="'link6' is not a frame of this plant"):
-        SingularityController(puma, frame)
+        SingularityController(puma_plant, frame)
     # The numeric model checks the same.
     with pytest.raises(ValueError, match="'link6' is not a frame of this plant"):
-        GenericSingularities(puma, frame)
+        GenericSingularities(puma_plant, frame)
     # Its own frame is fine.
-    assert controller(puma).singularity_names() == ("elbow", "overhead", "wrist")
+    assert controller(puma_plant).singularity_names() == ("elbow", "overhead", "wrist")
 
 
-def test_singularity_model_for_the_wrong_plant_is_rejected(puma, other_puma, planar):
+def test_singularity_model_for_the_wrong_plant_is_rejected(puma_plant, other_puma, planar_3r_plant):
     # The PUMA's analytic model cannot be built on the 3R plant ...
     with pytest.raises(ValueError, match="not a PUMA 560.*it has 3 positions"):
-        Puma560Singularities(planar)
+        Puma560Singularities(planar_3r_plant)
     # ... nor one built on a PUMA be handed to a controller of the 3R plant,
     with pytest.raises(ValueError, match=r"another plant \(6 positions\).*\(3 positions\)"):
         SingularityController(
-            planar, planar.GetFrameByName("ee"), singularities=Puma560Singularities(puma)
+            planar_3r_plant,
+            planar_3r_plant.GetFrameByName("ee"),
+            singularities=Puma560Singularities(puma_plant),
         )
     # or of another PUMA plant (its frames belong to that plant).
     with pytest.raises(ValueError, match="another plant"):
-        controller(other_puma, singularities=Puma560Singularities(puma))
+        controller(other_puma, singularities=Puma560Singularities(puma_plant))
     with pytest.raises(ValueError, match="SingularityModel, got str"):
-        controller(puma, singularities="puma560")
+        controller(puma_plant, singularities="puma560")
 
 
 # ------------------------------------------------------------------------------ gains
@@ -111,20 +103,20 @@ def test_singularity_model_for_the_wrong_plant_is_rejected(puma, other_puma, pla
         ("blend", 0.0, "blend must be finite and > 0, got 0.0"),
     ],
 )
-def test_bad_gains_are_rejected_naming_field_and_value(puma, field, value, message):
+def test_bad_gains_are_rejected_naming_field_and_value(puma_plant, field, value, message):
     gains = dataclasses.replace(ControllerGains(), **{field: value})
     with pytest.raises(ValueError, match=f"ControllerGains.{message}"):
-        controller(puma, gains=gains)
+        controller(puma_plant, gains=gains)
 
 
-def test_gains_of_the_wrong_type_are_rejected(puma):
+def test_gains_of_the_wrong_type_are_rejected(puma_plant):
     with pytest.raises(ValueError, match="gains must be a ControllerGains, got dict"):
-        controller(puma, gains={"kp_position": 400.0})
+        controller(puma_plant, gains={"kp_position": 400.0})
 
 
-def test_numpy_gains_are_accepted(puma):
+def test_numpy_gains_are_accepted(puma_plant):
     gains = ControllerGains(kp_position=np.float64(300.0), kd_null=np.int64(10))
-    controller(puma, gains=gains)
+    controller(puma_plant, gains=gains)
 
 
 # --------------------------------------------------------------------------- epsilons
@@ -138,15 +130,17 @@ def test_numpy_gains_are_accepted(puma):
         ({"elbo": 0.04}, "unknown singularity 'elbo'"),
     ],
 )
-def test_bad_epsilons_are_rejected(puma, epsilons, message):
+def test_bad_epsilons_are_rejected(puma_plant, epsilons, message):
     with pytest.raises(ValueError, match=message):
-        Puma560Singularities(puma, epsilons=epsilons)
+        Puma560Singularities(puma_plant, epsilons=epsilons)
 
 
 @pytest.mark.parametrize("value", [0.0, -1.0, math.nan, "x"])
-def test_bad_generic_epsilons_are_rejected(puma, value):
+def test_bad_generic_epsilons_are_rejected(puma_plant, value):
     with pytest.raises(ValueError, match="epsilon_translational"):
-        GenericSingularities(puma, puma.GetFrameByName("link6"), epsilon_translational=value)
+        GenericSingularities(
+            puma_plant, puma_plant.GetFrameByName("link6"), epsilon_translational=value
+        )
 
 
 # ------------------------------------------------------------- other controller arguments
@@ -166,9 +160,9 @@ def test_bad_generic_epsilons_are_rejected(puma, value):
         ({"postures": {"knee": 1}}, "posture for unknown singularity 'knee'"),
     ],
 )
-def test_bad_controller_arguments_are_rejected(puma, kwargs, message):
+def test_bad_controller_arguments_are_rejected(puma_plant, kwargs, message):
     with pytest.raises(ValueError, match=message):
-        controller(puma, **kwargs)
+        controller(puma_plant, **kwargs)
 
 
 # ------------------------------------------------------------------- robots and models
@@ -185,14 +179,14 @@ def test_missing_model_file_is_named():
         model_path("kuka.urdf")
 
 
-def test_robot_added_to_a_finalized_plant_is_rejected(puma):
+def test_robot_added_to_a_finalized_plant_is_rejected(puma_plant):
     with pytest.raises(ValueError, match="already finalized"):
-        add_puma560(puma)
+        add_puma560(puma_plant)
 
 
-def test_named_singularities_match_the_puma_model(puma):
-    ctx = puma.CreateDefaultContext()
-    sings = Puma560Singularities(puma).analyze(puma, ctx, np.zeros(6))
+def test_named_singularities_match_the_puma_model(puma_plant):
+    ctx = puma_plant.CreateDefaultContext()
+    sings = Puma560Singularities(puma_plant).analyze(puma_plant, ctx, np.zeros(6))
     assert {s.name: s.kind for s in sings} == NAMED_SINGULARITIES["puma560"]
 
 
@@ -330,6 +324,6 @@ def test_scenario_built_in_python_is_validated_too():
         load_scenario(s)
 
 
-def test_operational_frame_of_each_robot(puma, planar):
-    assert get_robot("puma560").operational_frame(puma).name() == "link6"
-    assert get_robot("planar_3r").operational_frame(planar).name() == "ee"
+def test_operational_frame_of_each_robot(puma_plant, planar_3r_plant):
+    assert get_robot("puma560").operational_frame(puma_plant).name() == "link6"
+    assert get_robot("planar_3r").operational_frame(planar_3r_plant).name() == "ee"
