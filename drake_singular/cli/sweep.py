@@ -62,7 +62,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         action="store_true",
         help="list the cases (id, family, controller, start, motion) and exit",
     )
-    parser.add_argument("--quiet", action="store_true", help="no progress bar or summary")
+    parser.add_argument(
+        "--strict",
+        action="store_true",
+        help="exit 1 when a case misses its criteria too (default: only when a case errored)",
+    )
+    parser.add_argument(
+        "--quiet", action="store_true", help="no progress bar; the summary only if a case errored"
+    )
 
 
 def _check_options(args: argparse.Namespace) -> None:
@@ -102,8 +109,18 @@ def _print_dry_run(cases) -> None:
         )
 
 
+#: Exit code when a case of the sweep ended in an error (or, with --strict, missed its
+#: criteria); the rows are written all the same.
+EXIT_CASES_FAILED = 1
+
+
 def run(args: argparse.Namespace) -> int:
-    """Runs (or with ``--dry-run`` lists) the cases; exit code 0 whatever they gave."""
+    """Runs (or with ``--dry-run`` lists) the cases.
+
+    Exit code 0 when every requested case has a row without an error (criteria misses
+    count only with ``--strict``), :data:`EXIT_CASES_FAILED` otherwise — counting the rows
+    already in ``--out`` that a resumed run skipped.
+    """
     from drake_singular.experiments.sweep import expand_cases, load_sweep_spec, read_rows
 
     _check_options(args)
@@ -138,7 +155,7 @@ def _where(args: argparse.Namespace) -> str:
 
 
 def _run(args: argparse.Namespace, cases, spec) -> int:
-    from drake_singular.experiments.sweep import run_sweep
+    from drake_singular.experiments.sweep import read_rows, run_sweep
 
     s = run_sweep(
         cases,
@@ -149,10 +166,22 @@ def _run(args: argparse.Namespace, cases, spec) -> int:
         retry_errors=args.retry_errors,
         quiet=args.quiet,
     )
-    if not args.quiet:
+    wanted = {c.case_id for c in cases}
+    rows = [r for r in read_rows(args.out) if r.get("case_id") in wanted]
+    errors = sum(1 for r in rows if r.get("error"))
+    missed = sum(1 for r in rows if not r.get("error") and not r.get("passed"))
+    failing = errors + (missed if args.strict else 0)
+    if not args.quiet or failing:
         print(
             f"{s.ran} cases run ({s.skipped} skipped): {s.passed} passed, {s.failed} failed "
             f"criteria, {s.errors} errors; {s.elapsed_s:.1f} s, "
-            f"{s.cases_per_minute:.1f} cases/min; rows in {args.out}"
+            f"{s.cases_per_minute:.1f} cases/min; rows in {args.out}",
+            file=sys.stderr if failing else sys.stdout,
         )
+    if failing:
+        what = f"{errors} of {len(rows)} cases ended in an error"
+        if args.strict:
+            what += f", {missed} missed their criteria"
+        print(f"drake-singular sweep: {what} (see the rows' error fields)", file=sys.stderr)
+        return EXIT_CASES_FAILED
     return 0

@@ -155,8 +155,33 @@ def _process_context():
     if "forkserver" in methods:
         ctx = multiprocessing.get_context("forkserver")
         ctx.set_forkserver_preload(list(FORKSERVER_PRELOAD))
+        _start_forkserver_beside_this_package()
         return ctx
     return multiprocessing.get_context("spawn")
+
+
+def _start_forkserver_beside_this_package() -> None:
+    """Starts the fork server from the directory that holds this process' drake_singular.
+
+    The fork server runs ``python -c ...``, so the *current directory* is first on its
+    ``sys.path``, and (Python ≤ 3.12) it imports the preload modules without applying this
+    process' ``sys.path``. Started in a source checkout, it would import that tree's
+    ``drake_singular`` rather than the installed one this process runs — a mix of versions,
+    and before the source tree could find its models, every case failed. Started from the
+    parent directory of the imported package, the same package is found first. The workers
+    inherit that directory as their working directory; they read no relative paths (the
+    cases carry their scenarios).
+    """
+    from multiprocessing import forkserver
+
+    import drake_singular
+
+    here = os.getcwd()
+    os.chdir(Path(drake_singular.__file__).resolve().parents[1])
+    try:
+        forkserver.ensure_running()
+    finally:
+        os.chdir(here)
 
 
 class _LocalPool:
