@@ -9,10 +9,13 @@ from __future__ import annotations
 
 import pytest
 from _robots import Arm, read_puma_dh
+from _singular import puma_configurations
 
 from drake_singular.robots import PLANAR_TASK_ROWS, get_robot
+from drake_singular.scenarios import load_scenario
 from drake_singular.singularities import Puma560Singularities
 from drake_singular.singularities.numeric import GenericSingularities
+from drake_singular.systems.controller import effort_limits_of
 
 
 @pytest.fixture(scope="session")
@@ -49,3 +52,16 @@ def planar_3r(planar_3r_plant):
     arm = Arm(planar_3r_plant, "ee", rows=list(PLANAR_TASK_ROWS))
     arm.generic = GenericSingularities(planar_3r_plant, arm.frame, task_rows=PLANAR_TASK_ROWS)
     return arm
+
+
+@pytest.fixture(scope="session")
+def configs(puma):
+    """The exact PUMA lock configurations: name -> (q, set of exact locks)."""
+    return puma_configurations(puma.model, puma)
+
+
+@pytest.fixture(scope="session")
+def baseline_setup(puma_plant):
+    """(Fig. 4 scenario, PUMA plant, link6, effort limits): what a controller kind is built from."""
+    frame = puma_plant.GetFrameByName("link6")
+    return load_scenario("elbow_wrist_exit"), puma_plant, frame, effort_limits_of(puma_plant)

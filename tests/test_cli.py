@@ -1,14 +1,21 @@
-"""`drake-singular run` / `list`: the main job's folder, scenario files, and errors."""
+"""The command line: `run` / `list` (the main job's folder, scenario files, errors),
+`analyze` and `nullspace-3r` (output files, usage errors with exit code 2).
+"""
 
+import importlib.util
 import json
 import subprocess
 import sys
+import types
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from drake_singular import cli
 from drake_singular.viz.replay import check_self_contained
+
+FIGURE_KEYS = {"max_ee_deviation_m", "null_space_swing_rad"}  # nullspace-3r --json
 
 
 @pytest.fixture(scope="module")
@@ -99,3 +106,107 @@ def test_a_planar_3r_scenario_file_runs(tmp_path):
     assert metrics["max_position_error_m"] < 1e-3  # m, tip tracking in the plane
     assert metrics["final_position_error_m"] < 1e-4
     assert metrics["max_torque_ratio"] < 1.0
+
+
+# --------------------------------------------------------------------------------- CLI
+def test_analyze_cli_prints_and_writes_json(tmp_path, capsys, configs):
+    q = configs["elbow+wrist"][0]
+    path = tmp_path / "analysis.json"
+    argv = ["analyze", "--q=" + ",".join(repr(x) for x in q), "--json", str(path)]
+    assert cli.main(argv) == 0
+    out = capsys.readouterr().out
+    assert "rank J = 4 of 6" in out and "elbow" in out and "L*w" in out
+    data = json.loads(path.read_text())
+    assert data["rank"] == 4 and len(data["singular_values"]) == 6
+    assert data["singular_values"][4] < 1e-12 < data["singular_values"][3]
+    names = {s["name"]: s for s in data["singularities"]}
+    assert names["elbow"]["active"] and names["wrist"]["active"] and not names["overhead"]["active"]
+    assert names["elbow"]["type"] == 1 and names["wrist"]["kind"] == "rotational"
+
+    assert cli.main(["analyze", "--robot", "planar_3r", "--q", "0.3,0,0.7"]) == 0
+    out = capsys.readouterr().out
+    assert "rank J = 2 of 3" in out and "rot0" in out
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["analyze", "--q", "0,0.3,abc,0,0,0"], "q[2] = 'abc' is not a number"),
+        (["analyze", "--q", "0,0.3,0"], "puma560 has 6 joints"),
+        (["analyze", "--robot", "planar_3r", "--q", "0,0.3,0,1"], "planar_3r has 3 joints"),
+        (["analyze", "--robot", "ur5", "--q", "0"], "unknown robot 'ur5'"),
+        (["analyze", "--q", "0,0,nan,0,0,0"], "q[2] = 'nan' is not a finite number"),
+    ],
+)
+def test_analyze_cli_errors_exit_2(argv, message, capsys):
+    assert cli.main(argv) == 2
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err
+
+
+@pytest.fixture
+def plots_module(monkeypatch):
+    """The real drake_singular.viz.plots if it exists, else a stand-in that records its call."""
+    calls = []
+    if importlib.util.find_spec("drake_singular.viz.plots") is not None:
+        return None, calls
+    stub = types.ModuleType("drake_singular.viz.plots")
+
+    def plot_nullspace_3r(results, path):
+        calls.append(results)
+        Path(path).write_bytes(b"\x89PNG stand-in")
+
+    stub.plot_nullspace_3r = plot_nullspace_3r
+    monkeypatch.setitem(sys.modules, "drake_singular.viz.plots", stub)
+    return stub, calls
+
+
+def test_cli_writes_json_and_plot(tmp_path, plots_module, capsys):
+    json_path, plot_path = tmp_path / "out.json", tmp_path / "out.png"
+    argv = ["nullspace-3r", "--json", str(json_path), "--plot", str(plot_path), "--duration", "1"]
+    assert cli.main(argv) == 0
+    figures = json.loads(json_path.read_text())
+    for projector in ("dyn", "pinv"):
+        assert FIGURE_KEYS <= figures[projector].keys()
+        assert figures[projector]["duration_s"] == pytest.approx(1.0)
+        assert "q" not in figures[projector]  # figures only, no logs
+    assert figures["pinv"]["max_ee_deviation_m"] > 50 * figures["dyn"]["max_ee_deviation_m"]
+    assert plot_path.stat().st_size > 0
+    stub, calls = plots_module
+    if stub is None:
+        assert plot_path.read_bytes().startswith(b"\x89PNG")
+    else:
+        assert set(calls[0]) == {"dyn", "pinv"}
+        assert {"q", "t", "p_WE", "link_lengths"} <= calls[0]["dyn"].keys()
+    assert "max end-effector deviation" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["nullspace-3r", "--duration", "-1"], "--duration must be a positive"),
+        (["nullspace-3r", "--duration", "soon"], "invalid float value"),
+        (["nullspace-3r", "--json", "/no/such/dir/out.json"], "does not exist"),
+        (["no-such-command"], "invalid choice"),
+        ([], "required"),
+    ],
+)
+def test_cli_reports_bad_input_without_traceback(argv, message, capsys):
+    assert cli.main(argv) == 2
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err
+
+
+def test_cli_version_in_a_subprocess():
+    done = subprocess.run(
+        [sys.executable, "-m", "drake_singular.cli", "--version"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "drake-singular 0.1.0"
+    script = Path(sys.executable).with_name("drake-singular")
+    if script.exists():  # the console script of an installed (editable) package
+        done = subprocess.run([str(script), "--version"], capture_output=True, text=True)
+        assert done.stdout.strip() == "drake-singular 0.1.0"

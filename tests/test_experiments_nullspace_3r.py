@@ -3,18 +3,10 @@ null space swings; with J⁺ the null-space torque moves it."""
 
 from __future__ import annotations
 
-import importlib.util
-import json
-import subprocess
-import sys
-import types
-from pathlib import Path
-
 import numpy as np
 import pytest
 from pydrake.multibody.plant import MultibodyPlant
 
-from drake_singular import cli
 from drake_singular.experiments.nullspace_3r import (
     NullSpaceDemoController,
     make_planar_3r_plant,
@@ -173,71 +165,3 @@ def test_controller_rejects_bad_arguments():
 
 
 # --- command line ---------------------------------------------------------------------
-
-
-@pytest.fixture
-def plots_module(monkeypatch):
-    """The real drake_singular.viz.plots if it exists, else a stand-in that records its call."""
-    calls = []
-    if importlib.util.find_spec("drake_singular.viz.plots") is not None:
-        return None, calls
-    stub = types.ModuleType("drake_singular.viz.plots")
-
-    def plot_nullspace_3r(results, path):
-        calls.append(results)
-        Path(path).write_bytes(b"\x89PNG stand-in")
-
-    stub.plot_nullspace_3r = plot_nullspace_3r
-    monkeypatch.setitem(sys.modules, "drake_singular.viz.plots", stub)
-    return stub, calls
-
-
-def test_cli_writes_json_and_plot(tmp_path, plots_module, capsys):
-    json_path, plot_path = tmp_path / "out.json", tmp_path / "out.png"
-    argv = ["nullspace-3r", "--json", str(json_path), "--plot", str(plot_path), "--duration", "1"]
-    assert cli.main(argv) == 0
-    figures = json.loads(json_path.read_text())
-    for projector in ("dyn", "pinv"):
-        assert FIGURE_KEYS <= figures[projector].keys()
-        assert figures[projector]["duration_s"] == pytest.approx(1.0)
-        assert "q" not in figures[projector]  # figures only, no logs
-    assert figures["pinv"]["max_ee_deviation_m"] > 50 * figures["dyn"]["max_ee_deviation_m"]
-    assert plot_path.stat().st_size > 0
-    stub, calls = plots_module
-    if stub is None:
-        assert plot_path.read_bytes().startswith(b"\x89PNG")
-    else:
-        assert set(calls[0]) == {"dyn", "pinv"}
-        assert {"q", "t", "p_WE", "link_lengths"} <= calls[0]["dyn"].keys()
-    assert "max end-effector deviation" in capsys.readouterr().out
-
-
-@pytest.mark.parametrize(
-    "argv, message",
-    [
-        (["nullspace-3r", "--duration", "-1"], "--duration must be a positive"),
-        (["nullspace-3r", "--duration", "soon"], "invalid float value"),
-        (["nullspace-3r", "--json", "/no/such/dir/out.json"], "does not exist"),
-        (["no-such-command"], "invalid choice"),
-        ([], "required"),
-    ],
-)
-def test_cli_reports_bad_input_without_traceback(argv, message, capsys):
-    assert cli.main(argv) == 2
-    err = capsys.readouterr().err
-    assert message in err and "Traceback" not in err
-
-
-def test_cli_version_in_a_subprocess():
-    done = subprocess.run(
-        [sys.executable, "-m", "drake_singular.cli", "--version"],
-        capture_output=True,
-        text=True,
-        timeout=60,
-    )
-    assert done.returncode == 0, done.stderr
-    assert done.stdout.strip() == "drake-singular 0.1.0"
-    script = Path(sys.executable).with_name("drake-singular")
-    if script.exists():  # the console script of an installed (editable) package
-        done = subprocess.run([str(script), "--version"], capture_output=True, text=True)
-        assert done.stdout.strip() == "drake-singular 0.1.0"

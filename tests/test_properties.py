@@ -1,8 +1,8 @@
 """Property tests (hypothesis) of the SingularityController's ``actuation``, no simulation.
 
 At random PUMA configurations — regular, and snapped exactly onto each single, double
-and triple singularity (``snap_to_singularities``; the overhead root in closed form, see
-``stress.snap_exactly``) — with random joint velocities,
+and triple singularity (``Puma560Singularities.snap_to``; the overhead root in closed
+form where Newton stalls) — with random joint velocities,
 desired poses (up to 1 m and π rad away), twists, accelerations and random held Type 2
 directions in the discrete state, ``actuation`` (FixValue + Eval) is
 
@@ -25,7 +25,8 @@ from hypothesis import strategies as st
 from pydrake.common.eigen_geometry import AngleAxis
 from pydrake.math import RigidTransform, RotationMatrix
 
-from drake_singular.experiments.stress import SNAP_SETS, ActuationProbe, snap_exactly
+from drake_singular.experiments.stress import SNAP_SETS, ActuationProbe
+from drake_singular.singularities import Puma560Singularities
 
 SETTINGS = dict(
     derandomize=True, deadline=None, database=None, suppress_health_check=[HealthCheck.too_slow]
@@ -56,7 +57,7 @@ def held_direction():
 
 
 def snapped(probe, q_raw, names):
-    q = snap_exactly(probe.plant, np.asarray(q_raw, float), names)
+    q = Puma560Singularities(probe.plant).snap_to(np.asarray(q_raw, float), names)
     factors = probe.controller.singularity_model().factors(q)
     for name in names:  # exactly singular (to rounding)
         assert abs(factors.measure_of(name)) < 1e-12, (name, factors.measure_of(name))

@@ -1,4 +1,5 @@
-"""The shipped models against the published data (docs: puma560.md).
+"""robots: the shipped models against the published data (docs: puma560.md) and the
+registry (names, operational frames, singularity kinds).
 
 PUMA 560: Corke's Robotics Toolbox (standard DH, toolbox joint zeros) with the
 Armstrong–Khatib–Burdick dynamics; 3R: the planar arm of the paper's Figs. 1–2.
@@ -20,11 +21,16 @@ from drake_singular.robots import (
     PUMA560_URL,
     add_planar_3r,
     add_puma560,
+    get_robot,
     joint_effort_limits,
     model_path,
     models_dir,
     package_map_with_models,
 )
+from drake_singular.scenarios import (
+    Scenario,
+)
+from drake_singular.singularities import Puma560Singularities
 
 # --- published values (puma560.md) ---------------------------------------------------
 FLANGE_W = {  # origin of DH frame 6 (m)
@@ -259,3 +265,33 @@ def test_two_robots_in_one_plant():
     assert plant.GetModelInstanceName(first) == "puma560"
     assert plant.GetModelInstanceName(second) == "puma_b"
     assert plant.num_positions() == 6 + 6 + 3
+
+
+# ------------------------------------------------------------------- robots and models
+def test_unknown_robot_is_rejected():
+    known = "known: puma560, planar_3r"
+    with pytest.raises(ValueError, match=f"unknown robot 'kuka'; {known}"):
+        get_robot("kuka")
+    with pytest.raises(ValueError, match="key 'robot': unknown robot 'kuka'"):
+        Scenario(robot="kuka", q0=[0.0] * 6).validate()
+
+
+def test_missing_model_file_is_named():
+    with pytest.raises(FileNotFoundError, match="no model 'kuka.urdf'.*puma560.urdf"):
+        model_path("kuka.urdf")
+
+
+def test_robot_added_to_a_finalized_plant_is_rejected(puma_plant):
+    with pytest.raises(ValueError, match="already finalized"):
+        add_puma560(puma_plant)
+
+
+def test_named_singularities_match_the_puma_model(puma_plant):
+    ctx = puma_plant.CreateDefaultContext()
+    sings = Puma560Singularities(puma_plant).analyze(puma_plant, ctx, np.zeros(6))
+    assert {s.name: s.kind for s in sings} == dict(get_robot("puma560").singularity_kinds)
+
+
+def test_operational_frame_of_each_robot(puma_plant, planar_3r_plant):
+    assert get_robot("puma560").operational_frame(puma_plant).name() == "link6"
+    assert get_robot("planar_3r").operational_frame(planar_3r_plant).name() == "ee"

@@ -18,37 +18,29 @@ PUMA 560 at the wrist centre (origin of ``link6``), full 6-D task, Drake rows [�
   z1 at second order by d3·n1² (the inner cylinder of radius d3), 8× smaller once
   divided by L; the wrist null motion moves nothing (1e-16 for 1e-3 rad) and turns the
   wrist direction at 1/√2 rad/rad;
-- reduced Jacobian: full row rank (6…3 rows) at exact locks, and J_r A⁻¹ N_rᵀ Γ₀ = 0;
-- the numeric GenericSingularities agrees with the analytic model.
+- the bad εᵢ are rejected naming the value.
 
-3R arm (rows ωz, vx, vy at ``ee``): with q2 = 0 or π (any q3) the tip cannot turn while
-it is held: the rotational direction ωz is singular, Type 1; fully stretched
-(q2 = q3 = 0) the radial translation is.
+The reduced Jacobian is tested in test_singularities_frame.py, the numeric model (and
+the 3R arm) in test_singularities_numeric.py; the helpers are in _singular.py.
 """
 
 from __future__ import annotations
 
-import json
 import math
 
 import numpy as np
 import pytest
 from _robots import Arm
+from _singular import CONFIG_NAMES, analytic, angle, central, null_motion, rank
 from pydrake.math import RigidTransform
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 
-from drake_singular import cli
-from drake_singular.experiments.analysis import analyze_configuration, parse_q
 from drake_singular.robots import model_path
 from drake_singular.singularities import (
-    ROTATIONAL,
     TRANSLATIONAL,
     Puma560Singularities,
-    reduced_jacobian,
-    reduced_opspace,
 )
-from drake_singular.singularities.numeric import GenericSingularities
 
 SEED = 1995
 WRIST = slice(3, 6)  # the wrist joints: null(J_v) at its generic rank
@@ -68,87 +60,6 @@ def _puma_plant_without_a3():
     return plant
 
 
-def analytic(arm, q):
-    return {s.name: s for s in arm.model.analyze(arm.plant, arm.set(q), np.zeros(6))}
-
-
-def generic(arm, q, v=None):
-    v = np.zeros(arm.plant.num_velocities()) if v is None else v
-    return arm.generic.analyze(arm.plant, arm.set(q), v)
-
-
-def bisect(f, a, b, iters=200):
-    fa = f(a)
-    assert fa * f(b) < 0
-    for _ in range(iters):
-        c = 0.5 * (a + b)
-        if fa * f(c) <= 0:
-            b = c
-        else:
-            a, fa = c, f(c)
-    return 0.5 * (a + b)
-
-
-def angle(a, b):
-    """Angle between unit vectors, accurate for small angles."""
-    return math.atan2(np.linalg.norm(np.cross(a, b)), a @ b)
-
-
-def central(plus, minus, name, attr, h):
-    """Central differences of attribute ``attr`` of singularity ``name`` (rows: joints)."""
-    return np.array(
-        [(getattr(p[name], attr) - getattr(m[name], attr)) / (2 * h)
-         for p, m in zip(plus, minus, strict=True)]
-    )  # fmt: skip
-
-
-def rank(J, rtol=1e-9):
-    s = np.linalg.svd(J, compute_uv=False)
-    return int(np.sum(s > rtol * s[0])), s
-
-
-# ------------------------------------------------------------ exact PUMA configurations
-def puma_configurations(m: Puma560Singularities, arm: Arm) -> dict:
-    """name → (q, exact locks). q4 of the pairs is chosen so that rank(J) = 6 − #locks."""
-    q3s = math.atan2(-m.d4, m.a3)  # elbow lock, stretched (−87.31°)
-
-    def s_o(q2, q3):
-        return m.a2 * np.cos(q2) + m.a3 * np.cos(q2 + q3) - m.d4 * np.sin(q2 + q3)
-
-    q2o = bisect(lambda x: s_o(x, -0.5), 0.0, 2.0)
-
-    # overhead + wrist: q4 with the wrist direction ⟂ the rotation of the arm's null motion
-    def f(q4):
-        q = np.array([0.1, q2o, -0.5, q4, 0.0, 0.2])
-        J = arm.J(q)
-        n_arm = np.linalg.svd(J[3:, :3])[2][-1]
-        return analytic(arm, q)["wrist"].axis @ (J[:3, :3] @ n_arm)
-
-    grid = np.linspace(-np.pi, np.pi, 73)
-    vals = [f(x) for x in grid]
-    k = next(i for i in range(len(grid) - 1) if vals[i] * vals[i + 1] < 0)
-    q4ow = bisect(f, grid[k], grid[k + 1])
-    return {
-        "elbow": ((0.1, 0.3, q3s, 0.4, 0.6, 0.2), {"elbow"}),
-        "overhead": ((0.1, q2o, -0.5, 0.4, 0.6, 0.2), {"overhead"}),
-        "wrist": ((0.1, 0.3, -0.8, 0.4, 0.0, 0.2), {"wrist"}),
-        # q4 = 0: z4 ∥ z1, the rotation axis of the elbow null motion
-        "elbow+wrist": ((0.1, 0.3, q3s, 0.0, 0.0, 0.2), {"elbow", "wrist"}),
-        "elbow+overhead": ((0.2, math.pi / 2, q3s, 0.3, 0.5, 0.1), {"elbow", "overhead"}),
-        "overhead+wrist": ((0.1, q2o, -0.5, q4ow, 0.0, 0.2), {"overhead", "wrist"}),
-        "all_three": ((0.2, math.pi / 2, q3s, 0.0, 0.0, 0.1), {"elbow", "overhead", "wrist"}),
-    }
-
-
-@pytest.fixture(scope="module")
-def configs(puma):
-    return puma_configurations(puma.model, puma)
-
-
-CONFIG_NAMES = [
-    "elbow", "overhead", "wrist",
-    "elbow+wrist", "elbow+overhead", "overhead+wrist", "all_three",
-]  # fmt: skip
 RANK_HOLDS = [n for n in CONFIG_NAMES if n != "all_three"]
 
 
@@ -269,19 +180,9 @@ def test_all_three_locks_rank_four_for_every_q4_and_three_without_a3(puma, confi
     assert p[2] == pytest.approx(puma_dh.d1 + arm0.model.a2 + arm0.model.d4, abs=1e-12)
 
 
-# ----------------------------------------------------------------------- Type, in numbers
-def _null_motion(puma, q, name):
-    S = analytic(puma, q)
-    J = puma.J(q)
-    J_r, _, _ = reduced_jacobian(J, [S[name].direction], [S[name].kind])
-    n = np.linalg.svd(J_r)[2][-1]
-    assert np.linalg.norm(J_r @ n) <= 1e-12
-    return S[name], n
-
-
 def test_type1_elbow_null_motion_moves_along_the_direction_at_second_order(puma, configs, puma_dh):
     q = np.array(configs["elbow"][0])
-    s, n = _null_motion(puma, q, "elbow")
+    s, n = null_motion(puma, q, "elbow")
     m = puma.model
     p0 = puma.X(q).translation()
     R = np.linalg.norm(p0 - np.array([0, 0, puma_dh.d1]))  # |p − o1|
@@ -300,7 +201,7 @@ def test_type1_elbow_null_motion_moves_along_the_direction_at_second_order(puma,
 
 def test_type2_overhead_turns_z1_first_order_and_moves_outward_second(puma, configs):
     q = np.array(configs["overhead"][0])
-    s, n = _null_motion(puma, q, "overhead")
+    s, n = null_motion(puma, q, "overhead")
     m = puma.model
     p0 = puma.X(q).translation()
     h = 1e-3
@@ -317,7 +218,7 @@ def test_type2_overhead_turns_z1_first_order_and_moves_outward_second(puma, conf
 
 def test_type2_wrist_null_motion_turns_the_direction_and_moves_nothing(puma, configs):
     q = np.array(configs["wrist"][0])
-    s, n = _null_motion(puma, q, "wrist")
+    s, n = null_motion(puma, q, "wrist")
     X0 = puma.X(q)
     for t in (1e-3, 1e-2):
         X = puma.X(q + t * n)
@@ -349,238 +250,17 @@ def test_analytic_gradients_direction_jacobians_and_bias_match_differences(puma)
             assert s.measure_bias == pytest.approx((gp - gm) / (2 * h), abs=1e-7)
 
 
-# --------------------------------------------------------------------- reduced Jacobian
-@pytest.mark.parametrize("name", ["regular"] + CONFIG_NAMES)
-def test_reduced_jacobian_full_row_rank_and_dynamically_consistent(puma, configs, name):
-    q = (0.1, 0.3, -0.8, 0.4, 0.6, 0.2) if name == "regular" else configs[name][0]
-    locks = set() if name == "regular" else configs[name][1]
-    J = puma.J(q)
-    A = puma.plant.CalcMassMatrix(puma.set(q))
-    S = puma.model.analyze(puma.plant, puma.ctx, np.zeros(6))
-    red = reduced_opspace(J, A, S)
-    J_r = red.J_r
-    assert J_r.shape == (6 - len(locks), 6)
-    assert rank(J_r)[0] == J_r.shape[0]
-    rng = np.random.default_rng(SEED)
-    for _ in range(5):
-        G0 = rng.normal(size=6) * 10
-        acc = J_r @ np.linalg.solve(A, red.N_rT @ G0)
-        scale = np.linalg.norm(J_r @ np.linalg.inv(A), 2) * np.linalg.norm(G0)
-        assert np.linalg.norm(acc) <= 1e-9 * scale
-
-
-# ---------------------------------------------------------------- generic vs analytic
-def _best(G, s):
-    same = [g for g in G if g.kind == s.kind]
-    return max(same, key=lambda g: abs(g.direction @ s.direction))
-
-
-@pytest.mark.parametrize("name", ["elbow", "overhead", "wrist", "elbow+wrist", "overhead+wrist"])
-def test_generic_agrees_with_analytic(puma, configs, name):
-    q, locks = configs[name]
-    S, G = analytic(puma, q), generic(puma, q)
-    for lock in locks:
-        g = _best(G, S[lock])
-        assert abs(g.direction @ S[lock].direction) >= 0.999
-        assert g.direction @ S[lock].direction > 0  # the same sign convention
-        assert g.measure <= 1e-12 and g.active
-        assert (g.type, g.kind) == (S[lock].type, S[lock].kind)
-    assert sum(g.active for g in G) == len(locks)
-
-
-@pytest.mark.parametrize("name", ["elbow+overhead", "all_three"])
-def test_generic_agrees_on_the_translational_pair(puma, configs, name):
-    """Elbow and overhead directions are not orthogonal there (u_e·z1 = d3/|p − o1| =
-    0.171): the generic pair spans the same plane, trans0 is the elbow direction and
-    trans1 is z1 made orthogonal to it (|cos| = 0.985)."""
-    q, locks = configs[name]
-    S, G = analytic(puma, q), {g.name: g for g in generic(puma, q)}
-    ue, z1 = S["elbow"].axis, S["overhead"].axis
-    Pa = np.linalg.qr(np.column_stack([ue, z1]))[0]
-    Pg = np.column_stack([G["trans0"].axis, G["trans1"].axis])
-    assert np.abs(Pa @ Pa.T - Pg @ Pg.T).max() <= 1e-9
-    assert G["trans0"].axis @ ue >= 0.999999
-    c = ue @ z1
-    assert c == pytest.approx(0.1711, abs=1e-4)
-    assert abs(G["trans1"].axis @ z1) == pytest.approx(math.sqrt(1 - c**2), abs=1e-9)
-    assert (G["trans0"].type, G["trans1"].type) == (1, 2)
-    if "wrist" in locks:
-        assert G["rot0"].axis @ S["wrist"].axis >= 0.999 and G["rot0"].type == 2
-        assert G["rot0"].measure <= 1e-12
-    assert all(G[n].measure <= 1e-12 for n in ("trans0", "trans1"))
-
-
-def test_generic_type_numbers_match_the_kinematic_identities(puma, configs, puma_dh):
-    for name in ("elbow", "overhead"):
-        q = np.array(configs[name][0])
-        _, n = _null_motion(puma, q, name)
-        tc = puma.generic.type_coefficients(puma.plant, puma.set(q))["trans0"]
-        m = puma.model
-        if name == "elbow":
-            R = np.linalg.norm(puma.X(q).translation() - np.array([0, 0, puma_dh.d1]))
-            assert tc.c2 == pytest.approx(m.a2 * m.l3 * n[2] ** 2 / R, rel=1e-5)
-            assert tc.c2_dimensionless > 2 * tc.turn and tc.type == 1
-        else:
-            assert tc.c2 == pytest.approx(m.d3 * n[0] ** 2, rel=1e-5)
-            assert tc.turn > 5 * tc.c2_dimensionless and tc.type == 2
-
-
-def test_generic_hold_space_is_the_wrist_at_exact_translational_locks(puma, configs):
-    """At the exact elbow lock (q4 = 0.7) the exact null space of J_v is 4-D; the generic
-    model keeps the limit from regular neighbours (the wrist joints): rot0 stays 0."""
-    q = np.array(configs["elbow+wrist"][0])
-    q[3] = 0.7
-    G = {g.name: g for g in generic(puma, q)}
-    assert G["trans0"].measure <= 1e-12 and G["rot0"].measure <= 1e-12
-    assert G["rot0"].axis @ analytic(puma, q)["wrist"].axis >= 0.999999
-    for dq3 in (1e-6, -1e-6):  # and the same just off the elbow lock
-        q2 = q.copy()
-        q2[2] += dq3
-        assert {g.name: g for g in generic(puma, q2)}["rot0"].measure <= 1e-10
-
-
-def test_generic_derivatives_match_differences_and_the_svd_formula(puma):
-    rng = np.random.default_rng(SEED)
-    h = 1e-5
-    for _ in range(4):
-        q, v = rng.uniform(-2.0, 2.0, 6), rng.normal(size=6)
-        G = {g.name: g for g in generic(puma, q, v)}
-        plus = [{g.name: g for g in generic(puma, q + h * e)} for e in np.eye(6)]
-        minus = [{g.name: g for g in generic(puma, q - h * e)} for e in np.eye(6)]
-        J = puma.J(q)
-        dJ = [(puma.J(q + h * e) - puma.J(q - h * e)) / (2 * h) for e in np.eye(6)]
-        for name, g in G.items():
-            grad = central(plus, minus, name, "measure", h)
-            djac = central(plus, minus, name, "axis", h).T
-            assert np.abs(grad - g.gradient).max() <= 1e-6
-            assert np.abs(djac - g.direction_jacobian).max() <= 1e-5
-            hb = 1e-3
-            fd = (
-                {x.name: x for x in generic(puma, q + hb * v)}[name].measure
-                + {x.name: x for x in generic(puma, q - hb * v)}[name].measure
-                - 2 * g.measure
-            ) / hb**2
-            assert g.measure_bias == pytest.approx(fd, rel=1e-3, abs=1e-3)
-            if g.kind == TRANSLATIONAL:  # standard formula ∂σ/∂q_j = uᵀ(∂J_v/∂q_j)w
-                u = g.axis
-                w = J[3:].T @ u / g.measure
-                assert np.abs([u @ d[3:] @ w for d in dJ] - g.gradient).max() <= 1e-8
-
-
-# --------------------------------------------------------------------------- 3R arm
-@pytest.mark.parametrize("q2", [0.0, math.pi])
-@pytest.mark.parametrize("q3", [-2.0, -0.5, 0.7, 2.5])
-def test_generic_3r_straight_and_folded_rotational_singularity(planar_3r, q2, q3):
-    q = np.array([0.3, q2, q3])
-    G = {g.name: g for g in generic(planar_3r, q)}
-    rot = G["rot0"]
-    assert rot.measure <= 1e-12 and rot.active
-    assert np.allclose(rot.direction, [0, 0, 1, 0, 0, 0])
-    assert rot.type == 1 and rot.kind == ROTATIONAL
-    assert not G["trans0"].active  # the point itself can move in the plane
-    assert rank(planar_3r.J(q))[0] == 2
-    # det of the (ωz, vx, vy) Jacobian is l1·l2·sin q2: zero for any q3
-    assert abs(np.linalg.det(planar_3r.J(q))) <= 1e-12
-
-
-def test_generic_3r_rotational_type1_second_order_coefficient(planar_3r):
-    """Follow the null-space curve that holds the tip (Newton back onto p0) and measure
-    the tip angle's second derivative: it equals the model's c2; first order is 0."""
-    q = np.array([0.3, 0.0, 0.7])
-    tc = planar_3r.generic.type_coefficients(planar_3r.plant, planar_3r.set(q))["rot0"]
-    p0 = planar_3r.X(q).translation()[:2]
-    n = np.linalg.svd(planar_3r.J(q)[1:])[2][-1]
-
-    def held(t):
-        x = q + t * n
-        for _ in range(20):
-            dp = planar_3r.X(x).translation()[:2] - p0
-            Jv = planar_3r.J(x)[1:]
-            x = x - Jv.T @ np.linalg.solve(Jv @ Jv.T, dp)
-        return x
-
-    h = 1e-3
-    phi = [held(t).sum() for t in (-h, 0.0, h)]  # tip angle = q1 + q2 + q3
-    c2 = (phi[0] + phi[2] - 2 * phi[1]) / h**2
-    assert abs(phi[2] - phi[0]) / (2 * h) <= 1e-6
-    assert abs(c2) == pytest.approx(tc.c2, rel=1e-4)
-    assert abs(c2) > 0.5  # 0.70 rad/rad²
-    assert tc.turn == 0.0 and tc.type == 1
-
-
-def test_generic_3r_fully_stretched_radial_singularity(planar_3r):
-    G = {g.name: g for g in generic(planar_3r, [0.4, 0.0, 0.0])}
-    t = G["trans0"]
-    assert t.measure <= 1e-12 and t.active and t.type == 1
-    assert t.axis == pytest.approx([math.cos(0.4), math.sin(0.4), 0.0], abs=1e-12)  # outward
-    regular = {g.name: g for g in generic(planar_3r, [0.4, 1.0, -0.6])}
-    assert not any(g.active for g in regular.values())
-    assert rank(planar_3r.J([0.4, 1.0, -0.6]))[0] == 3
-
-
-# ------------------------------------------------------------------- construction errors
+# --------------------------------------------------------------------------- epsilons
 @pytest.mark.parametrize(
-    "kwargs, message",
+    "epsilons, message",
     [
-        ({"epsilon_translational": 0.0}, "epsilon_translational"),
-        ({"epsilon_rotational": -1}, "-1"),
-        ({"epsilon_rotational": "big"}, "'big'"),
-        ({"characteristic_length": 0.0}, "characteristic_length"),
-        ({"task_rows": (2, 2, 3)}, "distinct"),
-        ({"task_rows": (0, 7)}, "(0, 7)"),
-        ({"num_rotational": 4}, "num_rotational"),
+        ({"elbow": 0.0}, "epsilon for 'elbow' must be finite and > 0, got 0.0"),
+        ({"wrist": -0.1}, "epsilon for 'wrist' must be finite and > 0, got -0.1"),
+        ({"overhead": math.nan}, "epsilon for 'overhead' must be finite and > 0, got nan"),
+        ({"elbow": "wide"}, "epsilon for 'elbow' must be a number > 0, got 'wide'"),
+        ({"elbo": 0.04}, "unknown singularity 'elbo'"),
     ],
 )
-def test_generic_rejects_bad_arguments(puma, kwargs, message):
-    with pytest.raises(ValueError, match=message.replace("(", r"\(").replace(")", r"\)")):
-        GenericSingularities(puma.plant, puma.frame, **kwargs)
-
-
-def test_generic_rejects_a_task_larger_than_the_arm(planar_3r):
-    with pytest.raises(ValueError, match=r"\(2, 3, 4\)"):
-        GenericSingularities(planar_3r.plant, planar_3r.frame)
-
-
-# --------------------------------------------------------------------------------- CLI
-def test_analyze_cli_prints_and_writes_json(tmp_path, capsys, configs):
-    q = configs["elbow+wrist"][0]
-    path = tmp_path / "analysis.json"
-    argv = ["analyze", "--q=" + ",".join(repr(x) for x in q), "--json", str(path)]
-    assert cli.main(argv) == 0
-    out = capsys.readouterr().out
-    assert "rank J = 4 of 6" in out and "elbow" in out and "L*w" in out
-    data = json.loads(path.read_text())
-    assert data["rank"] == 4 and len(data["singular_values"]) == 6
-    assert data["singular_values"][4] < 1e-12 < data["singular_values"][3]
-    names = {s["name"]: s for s in data["singularities"]}
-    assert names["elbow"]["active"] and names["wrist"]["active"] and not names["overhead"]["active"]
-    assert names["elbow"]["type"] == 1 and names["wrist"]["kind"] == "rotational"
-
-    assert cli.main(["analyze", "--robot", "planar_3r", "--q", "0.3,0,0.7"]) == 0
-    out = capsys.readouterr().out
-    assert "rank J = 2 of 3" in out and "rot0" in out
-
-
-@pytest.mark.parametrize(
-    "argv, message",
-    [
-        (["analyze", "--q", "0,0.3,abc,0,0,0"], "q[2] = 'abc' is not a number"),
-        (["analyze", "--q", "0,0.3,0"], "puma560 has 6 joints"),
-        (["analyze", "--robot", "planar_3r", "--q", "0,0.3,0,1"], "planar_3r has 3 joints"),
-        (["analyze", "--robot", "ur5", "--q", "0"], "unknown robot 'ur5'"),
-        (["analyze", "--q", "0,0,nan,0,0,0"], "q[2] = 'nan' is not a finite number"),
-    ],
-)
-def test_analyze_cli_errors_exit_2(argv, message, capsys):
-    assert cli.main(argv) == 2
-    err = capsys.readouterr().err
-    assert message in err and "Traceback" not in err
-
-
-def test_analyze_configuration_value_errors():
-    with pytest.raises(ValueError, match=r"q\[1\] = None is not a number"):
-        parse_q("puma560", [0, None, 0, 0, 0, 0])
-    with pytest.raises(ValueError, match="has 3 joints"):
-        analyze_configuration("planar_3r", [0.0, 1.0])
-    result = analyze_configuration("planar_3r", [0.3, 1.0, -0.6])
-    assert result["rank"] == 3 and result["characteristic_length_m"] == pytest.approx(1.5)
+def test_bad_epsilons_are_rejected(puma_plant, epsilons, message):
+    with pytest.raises(ValueError, match=message):
+        Puma560Singularities(puma_plant, epsilons=epsilons)

@@ -1,18 +1,26 @@
 """SingularityController without a simulator: FixValue the inputs, Eval the outputs,
 check physical identities (plain OSC away from singularities, decoupling of the
 reduced task inside, continuity across the neighbourhood boundary, finiteness exactly
-at singularities); and one Diagram composed from scratch as a user would."""
+at singularities); and one Diagram composed from scratch as a user would.
+
+Bad inputs (issue 7): NaN/inf on every input port raises a ValueError naming the port
+and showing the value (default), or, with ``on_invalid_input="hold"``, outputs gravity
+compensation plus joint damping (checked against the plant: −τ_g(q) − k_d,null·M(q)v)
+and sets ``input_fault``. Wrong sizes and types are rejected by Drake at FixValue or
+Connect, with the port's name.
+"""
 
 import math
 
 import numpy as np
 import pytest
 from _robots import puma_dh
-from pydrake.math import RigidTransform
+from pydrake.common.value import AbstractValue
+from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
-from pydrake.systems.primitives import LogVectorOutput
+from pydrake.systems.primitives import ConstantVectorSource, LogVectorOutput
 from pydrake.trajectories import PiecewisePose
 
 import drake_singular as ds
@@ -262,3 +270,115 @@ def test_a_law_is_handed_to_the_one_controller(puma_plant):
     assert tuple(names) == OUTPUT_NAMES
     with pytest.raises(ValueError, match="gains, postures and effort_limits configure"):
         _controller(puma_plant, law=law, gains=ControllerGains())
+
+
+Q = np.array([0.0, 0.3, -1.2, 0.0, 0.6, 0.0])
+
+
+V = np.array([0.2, -0.1, 0.3, 0.5, -0.4, 0.2])
+
+
+def make(puma_plant, mode="raise"):
+    c = SingularityController(puma_plant, puma_plant.GetFrameByName("link6"), on_invalid_input=mode)
+    ctx = c.CreateDefaultContext()
+    pc = puma_plant.CreateDefaultContext()
+    puma_plant.SetPositions(pc, Q)
+    X = puma_plant.CalcRelativeTransform(
+        pc, puma_plant.world_frame(), puma_plant.GetFrameByName("link6")
+    )
+    c.GetInputPort("estimated_state").FixValue(ctx, np.r_[Q, V])
+    c.GetInputPort("X_WE_desired").FixValue(ctx, X)
+    c.GetInputPort("V_WE_desired").FixValue(ctx, np.zeros(6))
+    c.GetInputPort("A_WE_desired").FixValue(ctx, np.zeros(6))
+    return c, ctx, X
+
+
+def corrupt(c, ctx, X, port, bad):
+    """Puts ``bad`` (NaN or ±inf) into one entry of ``port``."""
+    if port == "X_WE_desired":
+        p = X.translation().copy()
+        p[1] = bad
+        c.GetInputPort(port).FixValue(ctx, RigidTransform(X.rotation(), p))
+        return
+    size = c.GetInputPort(port).size()
+    value = np.zeros(size) if port != "estimated_state" else np.r_[Q, V]
+    value[size // 2] = bad
+    c.GetInputPort(port).FixValue(ctx, value)
+
+
+PORTS = ("estimated_state", "X_WE_desired", "V_WE_desired", "A_WE_desired")
+
+
+# ----------------------------------------------------------------- FixValue + Eval
+@pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf])
+@pytest.mark.parametrize("port", PORTS)
+def test_raise_names_the_port_and_shows_the_value(puma_plant, port, bad):
+    c, ctx, X = make(puma_plant)
+    assert c.GetOutputPort("input_fault").Eval(ctx)[0] == 0.0
+    corrupt(c, ctx, X, port, bad)
+    with pytest.raises(ValueError) as info:
+        c.GetOutputPort("actuation").Eval(ctx)
+    msg = str(info.value)
+    assert f"input port '{port}'" in msg and "non-finite" in msg
+    assert ("nan" if math.isnan(bad) else "inf") in msg  # the bad value is shown
+
+
+@pytest.mark.parametrize("port", PORTS)
+def test_hold_outputs_gravity_compensation_plus_damping(puma_plant, port):
+    c, ctx, X = make(puma_plant, mode="hold")
+    tau_ok = c.GetOutputPort("actuation").Eval(ctx).copy()
+    corrupt(c, ctx, X, port, math.nan)
+    tau = c.GetOutputPort("actuation").Eval(ctx)
+    assert c.GetOutputPort("input_fault").Eval(ctx)[0] == 1.0
+    assert np.all(np.isfinite(tau)) and np.all(np.abs(tau) <= c.effort_limits())
+    assert not np.allclose(tau, tau_ok)
+    if port != "estimated_state":
+        pc = puma_plant.CreateDefaultContext()
+        puma_plant.SetPositions(pc, Q)
+        M = puma_plant.CalcMassMatrix(pc)
+        expected = -puma_plant.CalcGravityGeneralizedForces(pc) - ControllerGains().kd_null * M @ V
+        np.testing.assert_allclose(tau, expected, rtol=1e-12, atol=1e-9)
+    # The task diagnostics are zeroed, not NaN.
+    assert np.all(c.GetOutputPort("task_error").Eval(ctx) == 0.0)
+    # Fixing the input clears the fault.
+    c2, ctx2, _ = make(puma_plant, mode="hold")
+    assert c2.GetOutputPort("input_fault").Eval(ctx2)[0] == 0.0
+
+
+def test_non_orthonormal_desired_rotation_is_an_input_fault(puma_plant):
+    c, ctx, X = make(puma_plant)
+    # RigidTransform does not check the matrix in release builds.
+    R = RotationMatrix(np.diag([1.0, 1.0, 1.5]))
+    c.GetInputPort("X_WE_desired").FixValue(ctx, RigidTransform(R, X.translation()))
+    with pytest.raises(ValueError, match="'X_WE_desired' has a non-orthonormal rotation"):
+        c.GetOutputPort("actuation").Eval(ctx)
+
+
+@pytest.mark.parametrize(
+    "port, size", [("estimated_state", 11), ("V_WE_desired", 5), ("A_WE_desired", 7)]
+)
+def test_wrong_size_is_rejected_by_drake_naming_the_port(puma_plant, port, size):
+    c, ctx, _ = make(puma_plant)
+    with pytest.raises(RuntimeError, match=f"size=\\d+ for input port '{port}'.*size={size}\\."):
+        c.GetInputPort(port).FixValue(ctx, np.zeros(size))
+    builder = DiagramBuilder()
+    cs = builder.AddSystem(SingularityController(puma_plant, puma_plant.GetFrameByName("link6")))
+    src = builder.AddSystem(ConstantVectorSource(np.zeros(size)))
+    with pytest.raises(RuntimeError, match=f"Mismatched vector sizes.*input port {port}"):
+        builder.Connect(src.get_output_port(), cs.GetInputPort(port))
+
+
+def test_wrong_type_on_the_pose_port_is_rejected(puma_plant):
+    c = SingularityController(puma_plant, puma_plant.GetFrameByName("link6"))
+    ctx = c.CreateDefaultContext()
+    with pytest.raises(RuntimeError, match="RigidTransform.*input port 'X_WE_desired'"):
+        c.GetInputPort("X_WE_desired").FixValue(ctx, AbstractValue.Make(RotationMatrix()))
+    # A bare array goes through pydrake's Python conversion, whose TypeError names the
+    # expected type but not the port (a pydrake limitation, not ours to fix).
+    with pytest.raises(TypeError, match="RigidTransform"):
+        c.GetInputPort("X_WE_desired").FixValue(ctx, np.zeros(6))
+    builder = DiagramBuilder()
+    cs = builder.AddSystem(SingularityController(puma_plant, puma_plant.GetFrameByName("link6")))
+    src = builder.AddSystem(ConstantVectorSource(np.zeros(6)))
+    with pytest.raises(RuntimeError, match="X_WE_desired"):
+        builder.Connect(src.get_output_port(), cs.GetInputPort("X_WE_desired"))

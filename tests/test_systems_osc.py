@@ -1,4 +1,5 @@
-"""Baseline controllers: same ports as ours, plain OSC where regular, bounded at a lock.
+"""systems.osc (and every baseline kind): same ports as ours, plain OSC where regular,
+bounded at a lock.
 
 The identities are checked without a simulator (FixValue the inputs, Eval the
 outputs); one short closed-loop run per controller on a shortened elbow_wrist_exit
@@ -12,47 +13,21 @@ import dataclasses
 
 import numpy as np
 import pytest
+from _baselines import Q_REGULAR, V_REGULAR, desired_near, fixed_context, make, terms_at
 from _robots import puma_dh
 from pydrake.common.eigen_geometry import AngleAxis
-from pydrake.common.value import AbstractValue
 from pydrake.math import RigidTransform, RotationMatrix
 
-from drake_singular.laws.osc import (
-    chiaverini_damping,
-    damped_lambda,
-    pinv_lambda,
-    truncated_lambda,
-)
-from drake_singular.opspace import eval_opspace_terms
 from drake_singular.scenarios import load_scenario
 from drake_singular.scenarios.controllers import CONTROLLERS
 from drake_singular.scenarios.run import run_scenario
-from drake_singular.systems.controller import effort_limits_of
 from drake_singular.systems.diffik import DiffIkController
 from drake_singular.systems.osc import AdaptiveDampedOsc, DampedOsc, PinvOsc, TruncatedOsc
 
 KINDS = tuple(k for k in CONTROLLERS if k != "singularity")
 OSC_EXACT_WHEN_REGULAR = ("osc_pinv", "osc_adaptive_dls", "osc_truncated")
-# Regular: s_e = 0.35 m, s_o = 0.44 m, s_w = 0.78, far outside every ε; the smallest
-# singular value of the scaled mass-weighted Jacobian is 0.143 kg^-½, above the
-# adaptive band (0.08) and the truncation threshold (0.03).
-Q_REGULAR = np.array([0.2, 0.5, -0.6, 0.3, 0.9, 0.2])
-V_REGULAR = np.array([0.1, -0.2, 0.15, 0.3, -0.1, 0.2])
 # Elbow and wrist locks together (the start of elbow_wrist_exit).
 Q_LOCK = np.array([0.0, 0.3, puma_dh().q3_elbow_lock, 0.0, 0.0, 0.0])
-
-
-@pytest.fixture(scope="module")
-def setup(puma_plant):
-    scenario = load_scenario("elbow_wrist_exit")
-    plant = puma_plant
-    frame = plant.GetFrameByName("link6")
-    return scenario, plant, frame, effort_limits_of(plant)
-
-
-def make(kind, setup):
-    scenario, plant, frame, limits = setup
-    return CONTROLLERS[kind](plant, frame, scenario, limits)
 
 
 def ports(system):
@@ -65,34 +40,6 @@ def ports(system):
             system.get_output_port(i).get_name(): system.get_output_port(i).size()
             for i in range(system.num_output_ports())
         },
-    )
-
-
-def fixed_context(ctrl, x, X_d, V_d, A_d):
-    ctx = ctrl.CreateDefaultContext()
-    ctrl.GetInputPort("estimated_state").FixValue(ctx, x)
-    ctrl.GetInputPort("X_WE_desired").FixValue(ctx, AbstractValue.Make(X_d))
-    ctrl.GetInputPort("V_WE_desired").FixValue(ctx, V_d)
-    ctrl.GetInputPort("A_WE_desired").FixValue(ctx, A_d)
-    return ctx
-
-
-def terms_at(plant, frame, q, v):
-    pc = plant.CreateDefaultContext()
-    plant.SetPositions(pc, q)
-    plant.SetVelocities(pc, v)
-    return eval_opspace_terms(plant, pc, frame)
-
-
-def desired_near(X):
-    """A desired pose 4 mm and 0.02 rad from X, and a small desired twist/acceleration:
-    the velocity saturation of F* stays inactive (10·|e| < 0.25 m/s, 1 rad/s)."""
-    R = RotationMatrix(AngleAxis(0.02, [0.6, 0.0, 0.8])) @ X.rotation()
-    X_d = RigidTransform(R, X.translation() + [0.002, -0.003, 0.0015])
-    return (
-        X_d,
-        np.array([0.05, -0.02, 0.03, 0.02, 0.01, -0.03]),
-        np.array([0.1, 0.2, -0.1, 0.3, -0.2, 0.1]),
     )
 
 
@@ -118,9 +65,9 @@ def plain_osc_parts(terms, X_d, V_d, A_d, gains):
 
 
 @pytest.mark.parametrize("kind", KINDS)
-def test_ports_match_ours(kind, setup):
-    ours = make("singularity", setup)
-    theirs = make(kind, setup)
+def test_ports_match_ours(kind, baseline_setup):
+    ours = make("singularity", baseline_setup)
+    theirs = make(kind, baseline_setup)
     assert ports(theirs) == ports(ours)
     assert theirs.singularity_names() == ours.singularity_names()
     np.testing.assert_array_equal(theirs.epsilons(), ours.epsilons())
@@ -145,8 +92,8 @@ def test_registered_as_controller_kinds():
         (lambda p, f: DiffIkController(p, f, effort_limits=[1.0] * 5), "effort_limits"),
     ],
 )
-def test_bad_arguments_raise_at_construction(make_bad, match, setup):
-    _, plant, frame, _ = setup
+def test_bad_arguments_raise_at_construction(make_bad, match, baseline_setup):
+    _, plant, frame, _ = baseline_setup
     with pytest.raises(ValueError, match=match):
         make_bad(plant, frame)
 
@@ -154,36 +101,13 @@ def test_bad_arguments_raise_at_construction(make_bad, match, setup):
 # -- the math ---------------------------------------------------------------------------
 
 
-def test_inverses_of_the_mobility():
-    rng = np.random.default_rng(3)
-    U, _ = np.linalg.qr(rng.normal(size=(6, 6)))
-    w = np.array([1e-20, 1e-5, 1e-3, 0.1, 1.0, 4.0])
-    M = (U * w) @ U.T
-    # pinv drops only eigenvalues at round-off of the largest.
-    P = pinv_lambda(M)
-    np.testing.assert_allclose(P @ M @ P, P, rtol=0, atol=1e-6 * np.abs(P).max())
-    assert np.linalg.matrix_rank(P, tol=1e-3) == 5
-    # damping: eigenvalues 1/(w + λ²).
-    np.testing.assert_allclose(
-        np.linalg.eigvalsh(damped_lambda(M, 1e-4)), np.sort(1 / (w + 1e-4)), rtol=1e-9
-    )
-    # truncation: σ = √w below 0.01 dropped.
-    T, dropped = truncated_lambda(M, 0.01)
-    assert dropped == 2
-    np.testing.assert_allclose(np.sort(np.linalg.eigvalsh(T))[-4:], np.sort(1 / w[2:]), rtol=1e-9)
-    # Chiaverini's schedule: 0 outside, λ_max² at σ = 0, continuous at σ_ε.
-    assert chiaverini_damping(0.05, 0.04, 0.02) == 0.0
-    assert chiaverini_damping(0.0, 0.04, 0.02) == pytest.approx(4e-4)
-    assert chiaverini_damping(0.04 - 1e-12, 0.04, 0.02) == pytest.approx(0.0, abs=1e-12)
-
-
 # -- at a regular configuration ------------------------------------------------------------
 
 
 @pytest.mark.parametrize("kind", ("singularity",) + OSC_EXACT_WHEN_REGULAR)
-def test_regular_configuration_torque_is_plain_osc(kind, setup):
-    scenario, plant, frame, limits = setup
-    ctrl = make(kind, setup)
+def test_regular_configuration_torque_is_plain_osc(kind, baseline_setup):
+    scenario, plant, frame, limits = baseline_setup
+    ctrl = make(kind, baseline_setup)
     terms = terms_at(plant, frame, Q_REGULAR, V_REGULAR)
     X_d, V_d, A_d = desired_near(terms.X_WE)
     ctx = fixed_context(ctrl, np.r_[Q_REGULAR, V_REGULAR], X_d, V_d, A_d)
@@ -195,15 +119,15 @@ def test_regular_configuration_torque_is_plain_osc(kind, setup):
     assert not np.any(ctrl.GetOutputPort("singularity_active").Eval(ctx))
 
 
-def test_dls_regular_configuration_within_the_damping_bound(setup):
+def test_dls_regular_configuration_within_the_damping_bound(baseline_setup):
     """Λ_dls = S (M + λ² I)⁻¹ S differs from the exact S M⁻¹ S by at most
     λ²/(m_min (m_min + λ²)) in norm (M = S J A⁻¹ Jᵀ S, eigenvalues mᵢ), so
 
         |Γ_dls − Γ_osc| ≤ σ_max(S J) · λ²/(m_min(m_min + λ²)) · (|S r| + k_null |S J v|)
 
     with r = F* − J̇v + J A⁻¹ b (the null-space damping term is k_null Jᵀ ΔΛ J v)."""
-    scenario, plant, frame, _ = setup
-    ctrl = make("osc_dls", setup)
+    scenario, plant, frame, _ = baseline_setup
+    ctrl = make("osc_dls", baseline_setup)
     lam2 = ctrl.damping() ** 2
     terms = terms_at(plant, frame, Q_REGULAR, V_REGULAR)
     X_d, V_d, A_d = desired_near(terms.X_WE)
@@ -235,37 +159,14 @@ def test_dls_regular_configuration_within_the_damping_bound(setup):
     np.testing.assert_allclose(tau, exact_dls, rtol=0, atol=1e-9)
 
 
-def test_diffik_is_inverse_dynamics_of_its_command(setup):
-    """With the integrator's command at the measured q and no command velocity yet,
-    Drake's InverseDynamicsController gives M(k_p·0 + k_d(0 − v)) + C v − τ_g."""
-    _, plant, frame, limits = setup
-    ctrl = make("diffik", setup)
-    terms = terms_at(plant, frame, Q_REGULAR, V_REGULAR)
-    X_d, V_d, A_d = desired_near(terms.X_WE)
-    ctx = fixed_context(ctrl, np.r_[Q_REGULAR, V_REGULAR], X_d, V_d, A_d)
-    ik = ctrl.GetSubsystemByName("diff_ik_integrator")
-    ik.SetPositions(ctrl.GetMutableSubsystemContext(ik, ctx), Q_REGULAR)
-    expected = np.clip(terms.A @ (-40.0 * V_REGULAR) + terms.b + terms.g, -limits, limits)
-    np.testing.assert_allclose(ctrl.GetOutputPort("actuation").Eval(ctx), expected, atol=1e-9)
-    np.testing.assert_allclose(
-        ctrl.GetOutputPort("actuation_clipped").Eval(ctx),
-        (np.abs(terms.A @ (-40.0 * V_REGULAR) + terms.b + terms.g) > limits).astype(float),
-    )
-    np.testing.assert_allclose(
-        ctrl.GetOutputPort("task_error").Eval(ctx)[3:],
-        X_d.translation() - terms.X_WE.translation(),
-        atol=1e-12,
-    )
-
-
 # -- at the exact elbow + wrist lock ---------------------------------------------------------
 
 
 @pytest.mark.parametrize("kind", KINDS)
 @pytest.mark.parametrize("v", [np.zeros(6), 0.05 * np.ones(6)], ids=["at_rest", "moving"])
-def test_exact_singularity_actuation_finite_within_limits(kind, v, setup):
-    _, plant, frame, limits = setup
-    ctrl = make(kind, setup)
+def test_exact_singularity_actuation_finite_within_limits(kind, v, baseline_setup):
+    _, plant, frame, limits = baseline_setup
+    ctrl = make(kind, baseline_setup)
     terms = terms_at(plant, frame, Q_LOCK, v)
     s = ctrl.GetOutputPort  # noqa: E731
     # Ask for motion along the lost elbow direction (inward) and about the lost wrist axis.
