@@ -252,9 +252,11 @@ class Puma560Singularities(SingularityModel):
         X = {k: plant.CalcRelativeTransform(context, W, fr) for k, fr in self._frames.items()}
         p_wc = X["wc"].translation()
         o1 = X["o1"].translation()
-        z1 = X["o1"].rotation().col(2)
-        z3 = X["z3"].rotation().col(2)
-        z4 = X["z4"].rotation().col(2)
+        # matrix() is a copy that owns its data; col() would be a view into a temporary
+        # RotationMatrix, freed at the end of the statement.
+        z1 = X["o1"].rotation().matrix()[:, 2]
+        z3 = X["z3"].rotation().matrix()[:, 2]
+        z4 = X["z4"].rotation().matrix()[:, 2]
 
         def jv(frame):
             return plant.CalcJacobianTranslationalVelocity(
