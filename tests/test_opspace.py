@@ -19,13 +19,16 @@ from _robots import puma_factors
 from pydrake.multibody.tree import MultibodyForces
 
 from drake_singular.opspace import (
+    Task,
     dynamically_consistent_inverse,
     eval_opspace_terms,
     lambda_,
     mu,
     null_space_projector,
+    osc_torques,
     p_gravity,
     pinv_null_space_projector,
+    prioritized_torques,
 )
 from drake_singular.robots import joint_effort_limits
 
@@ -292,3 +295,47 @@ def test_3r_closed_loop_ignores_null_space_torque(planar_3r_plant, arm3r_samples
     assert max(errors["dyn"]) <= 1e-8  # measured ≤ 2e-13
     # Measured: median 5.7, min 3.8e-2 (relative to ‖F*‖ with ‖Γ₀‖ ≈ 3.5 N·m).
     assert min(errors["pinv"]) >= 1e-2, f"min {min(errors['pinv']):.3g}"
+
+
+# ------------------------------------------------------------------ prioritized_torques
+def _vdot(T, Gamma):
+    """v̇ = A⁻¹(Γ − b) for torques Γ with gravity excluded (A v̇ + b = Γ)."""
+    return np.linalg.solve(T.A, Gamma - T.b)
+
+
+def test_one_task_hierarchy_is_osc(puma_samples):
+    rng = np.random.default_rng(SEED)
+    for _, _, T in puma_samples[:30]:
+        xdd = rng.normal(size=6)
+        G = prioritized_torques(T.A, T.b, [Task(T.J, xdd, T.Jdotv)])
+        np.testing.assert_allclose(
+            G, osc_torques(T.A, T.b, T.J, xdd, T.Jdotv), rtol=1e-9, atol=1e-9
+        )
+        Lam = lambda_(T.J, T.A)
+        expected = T.J.T @ (Lam @ xdd + mu(T.J, T.A, T.b, T.Jdotv, Lambda=Lam))
+        np.testing.assert_allclose(G, expected, rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(T.J @ _vdot(T, G) + T.Jdotv, xdd, rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize("upper, lower", [("position", "orientation"), ("position", "full")])
+def test_the_lower_task_does_not_disturb_the_upper_one(puma_samples, upper, lower):
+    rows = {"position": slice(3, 6), "orientation": slice(0, 3), "full": slice(0, 6)}
+    u, lo = rows[upper], rows[lower]
+    rng = np.random.default_rng(SEED)
+    for _, _, T in puma_samples[:30]:
+        x1, x2 = rng.normal(size=3), rng.normal(size=lo.stop - lo.start)
+        t1 = Task(T.J[u], x1, T.Jdotv[u])
+        t2 = Task(T.J[lo], x2, T.Jdotv[lo], rcond=1e-12 if lower == "full" else 0.0)
+        G1 = prioritized_torques(T.A, T.b, [t1])
+        G12 = prioritized_torques(T.A, T.b, [t1, t2])
+        Gamma2 = G12 - G1  # what the lower level adds: N₁ᵀ Γ₂
+        J1, Ainv = T.J[u], np.linalg.inv(T.A)
+        scale = np.linalg.norm(J1 @ Ainv) * np.linalg.norm(Gamma2)
+        assert np.linalg.norm(J1 @ Ainv @ Gamma2) <= 1e-9 * max(scale, 1.0)
+        # the upper task is realized exactly, whatever the lower one asks
+        np.testing.assert_allclose(J1 @ _vdot(T, G12) + T.Jdotv[u], x1, rtol=0, atol=1e-9)
+        if lower == "orientation":  # 3 + 3 rows of a regular J: both are realized
+            np.testing.assert_allclose(T.J[lo] @ _vdot(T, G12) + T.Jdotv[lo], x2, rtol=0, atol=1e-8)
+        else:  # the 6-D lower task gets only what is left: its position rows stay x1
+            xdd = T.J @ _vdot(T, G12) + T.Jdotv
+            np.testing.assert_allclose(xdd[u], x1, rtol=0, atol=1e-9)

@@ -1,0 +1,150 @@
+"""laws.targets: the hand-over weight ``blend_weight`` and the Type 2 direction target
+``type2_target`` (Chang & Khatib 1995, §4.1), as functions of their arguments."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from drake_singular.laws.targets import blend_weight, type2_target
+
+EPS, BETA = 0.04, 0.5  # m, the PUMA elbow's ε and the default β
+H = 1e-7  # m, step of the difference quotients
+
+
+# ------------------------------------------------------------------------ blend_weight
+@pytest.mark.parametrize("s", [EPS, 1.5 * EPS, 1.0, -EPS, -2.0 * EPS])
+def test_blend_weight_is_0_outside_the_neighbourhood(s):
+    assert blend_weight(s, EPS, BETA) == 0.0
+
+
+@pytest.mark.parametrize("s", [0.0, BETA * EPS, -BETA * EPS, 0.3 * BETA * EPS, -1e-12])
+def test_blend_weight_is_1_inside_the_core(s):
+    assert blend_weight(s, EPS, BETA) == 1.0
+
+
+def test_blend_weight_is_c1_at_both_ends():
+    def w(s):
+        return blend_weight(s, EPS, BETA)
+
+    for end, value in ((EPS, 0.0), (BETA * EPS, 1.0)):
+        # continuous: the value next to the end tends to the value at it (w − w_end = O(h²))
+        for side in (-1.0, 1.0):
+            assert abs(w(end + side * H) - value) <= 3.0 * (H / ((1 - BETA) * EPS)) ** 2
+        # the one-sided slopes both vanish at the end (the smoothstep starts flat): the
+        # difference quotients are O(h), 3h/((1 − β)ε)², 1e-5 of the largest slope
+        bound = 3.0 * (1 + 1e-6) * H / ((1 - BETA) * EPS) ** 2
+        left = (w(end) - w(end - H)) / H
+        right = (w(end + H) - w(end)) / H
+        assert abs(left) <= bound and abs(right) <= bound
+    # between: the smoothstep's slope, largest (1.5 / ((1 − β) ε)) in the middle
+    mid = 0.5 * (1 + BETA) * EPS
+    assert w(mid) == pytest.approx(0.5, abs=1e-15)
+    slope = (w(mid + H) - w(mid - H)) / (2 * H)
+    assert slope == pytest.approx(-1.5 / ((1 - BETA) * EPS), rel=1e-6)
+
+
+def test_blend_weight_is_monotone_and_symmetric():
+    s = np.linspace(0.0, 1.2 * EPS, 2001)
+    w = np.array([blend_weight(x, EPS, BETA) for x in s])
+    assert np.all(np.diff(w) <= 0.0)  # non-increasing in |s|
+    assert np.all((w >= 0.0) & (w <= 1.0))
+    for x in s:
+        assert blend_weight(-x, EPS, BETA) == blend_weight(x, EPS, BETA)
+
+
+# ------------------------------------------------------------------------ type2_target
+TURN_SPEED = 0.05  # rad/s (or m/s): the gate is open above 2× this demand
+MAX_STEP = 2e-3  # rad per call (max_turn_rate · dt)
+
+
+def _unit(x):
+    x = np.asarray(x, float)
+    return x / np.linalg.norm(x)
+
+
+def _angle(a, b):
+    return math.atan2(np.linalg.norm(np.cross(a, b)), float(a @ b))
+
+
+@pytest.fixture(scope="module")
+def wrist(puma, configs):
+    """The PUMA's wrist singularity (Type 2, rotational) at its exact lock."""
+    q = configs["wrist"][0]
+    s = {x.name: x for x in puma.model.analyze(puma.plant, puma.set(q), np.zeros(6))}
+    assert s["wrist"].type == 2 and s["wrist"].turn_axis is not None
+    return s["wrist"]
+
+
+def _held_near(c, angle=0.1):
+    """A unit vector ``angle`` rad from c."""
+    other = np.cross(c, [1.0, 0.0, 0.0] if abs(c[0]) < 0.9 else [0.0, 1.0, 0.0])
+    return math.cos(angle) * c + math.sin(angle) * _unit(other)
+
+
+@pytest.mark.parametrize("without_turn_axis", [False, True])
+def test_type2_holds_the_held_direction_without_demand(wrist, without_turn_axis):
+    s = dataclasses.replace(wrist, turn_axis=None) if without_turn_axis else wrist
+    held = _held_near(s.axis)
+    for demand in (np.zeros(3), 0.9 * TURN_SPEED * _unit([1.0, 2.0, 3.0])):  # below the gate
+        target, alpha, d_perp = type2_target(s, held, demand, TURN_SPEED, MAX_STEP)
+        np.testing.assert_array_equal(target, held)
+        assert alpha == 0.0 and d_perp is None
+    # the held direction is taken on the side of c; with none held yet, c itself
+    target, _, _ = type2_target(s, -held, np.zeros(3), TURN_SPEED, MAX_STEP)
+    np.testing.assert_array_equal(target, held)
+    target, _, _ = type2_target(s, np.zeros(3), np.zeros(3), TURN_SPEED, MAX_STEP)
+    np.testing.assert_array_equal(target, s.axis)
+
+
+@pytest.mark.parametrize("without_turn_axis", [False, True])
+def test_type2_turns_perpendicular_to_a_demand_above_the_gate(wrist, without_turn_axis):
+    s = dataclasses.replace(wrist, turn_axis=None) if without_turn_axis else wrist
+    c = s.axis
+    # a demand of 3× the turn speed, mostly along c (|cos| = 0.8 > 0.2: fully turning)
+    d = _unit(0.8 * c + 0.6 * _unit(np.cross(c, [0.3, -0.5, 0.8])))
+    demand = 3.0 * TURN_SPEED * d
+    held = _held_near(c, 0.05)
+    for _ in range(2000):
+        target, alpha, d_perp = type2_target(s, held, demand, TURN_SPEED, MAX_STEP)
+        assert alpha == 1.0
+        assert _angle(held, target) <= MAX_STEP * (1 + 1e-9)
+        held = target
+    assert abs(held @ d) < 1e-9  # ⟂ the demanded motion: the demand is no longer blocked
+    np.testing.assert_allclose(d_perp, _unit(d - (d @ c) * c), atol=1e-12)
+
+
+def test_type2_never_steps_more_than_max_step_and_stays_unit(wrist):
+    rng = np.random.default_rng(1995)
+    c = wrist.axis
+    for _ in range(500):
+        held = _unit(rng.normal(size=3))
+        if held @ c < 0:
+            held = -held
+        demand = rng.normal(size=3) * rng.uniform(0.0, 5.0 * TURN_SPEED)
+        step = rng.uniform(1e-4, 0.5)
+        for s in (wrist, dataclasses.replace(wrist, turn_axis=None)):
+            target, alpha, _ = type2_target(s, held, demand, TURN_SPEED, step)
+            assert np.all(np.isfinite(target)) and 0.0 <= alpha <= 1.0
+            assert np.linalg.norm(target) == pytest.approx(1.0, abs=1e-12)
+            assert _angle(held, target) <= step * (1 + 1e-9)
+
+
+def test_type2_gate_is_a_smoothstep_in_the_demand(wrist):
+    c = wrist.axis
+    d = _unit(0.8 * c + 0.6 * _unit(np.cross(c, [0.3, -0.5, 0.8])))
+    held = _held_near(c)
+    scale = np.linspace(0.0, 3.0, 3001) * TURN_SPEED  # |demand|
+    alpha = np.array([type2_target(wrist, held, k * d, TURN_SPEED, MAX_STEP)[1] for k in scale])
+    x = np.clip(scale / TURN_SPEED - 1.0, 0.0, 1.0)
+    np.testing.assert_allclose(alpha, x * x * (3 - 2 * x), rtol=0, atol=1e-12)
+    assert np.all(alpha[scale <= TURN_SPEED] == 0.0) and np.all(
+        alpha[scale >= 2 * TURN_SPEED] == 1.0
+    )
+    assert np.all(np.diff(alpha) >= 0.0)
+    # C¹: no step in value, slope bounded by the smoothstep's 1.5 / turn_speed
+    dk = scale[1] - scale[0]
+    assert np.max(np.abs(np.diff(alpha))) <= 1.5 / TURN_SPEED * dk * (1 + 1e-9)
