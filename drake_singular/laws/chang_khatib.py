@@ -35,8 +35,6 @@ from drake_singular.laws.base import (
     finish_tick,
 )
 from drake_singular.laws.targets import (
-    _type1_rate_targets,
-    _type2_target,
     blend_weight,
     signed_type1_target,
     type1_rate_targets,
@@ -73,8 +71,6 @@ __all__ = [
     "singularity_torques",
     "type1_rate_targets",
     "type2_target",
-    "_type1_rate_targets",
-    "_type2_target",
 ]
 
 #: ``type1_targets(name, p_d, v_d, a_d, posture) -> (s_d, ṡ_d, s̈_d) or None``: a model's

@@ -128,8 +128,3 @@ def signed_type1_target(
         # crosses full reach mid-motion (s_d clamped at 0) does not step it.
         sd_d *= min(1.0, abs(s_d) / (0.1 * s.epsilon))
     return s_d, sd_d, sdd_d
-
-
-# The names the strategy module used before (kept for callers and tests).
-_type2_target = type2_target
-_type1_rate_targets = type1_rate_targets

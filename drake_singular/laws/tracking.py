@@ -151,6 +151,3 @@ def desired_task_acceleration(
         if nrm > vmax:
             catchup[blk] *= vmax / nrm
     return e, A_desired + Kd * (V_desired + catchup - terms.V_WE)
-
-
-_per_row = per_row  # the name the laws used before (private alias)

@@ -1,8 +1,6 @@
 """Scenarios: YAML-described experiments, the closed-loop diagram that runs them, metrics."""
 
 from drake_singular.scenarios.schema import (
-    NAMED_SINGULARITIES,
-    ROBOTS,
     Criteria,
     Scenario,
     Waypoint,
@@ -13,8 +11,6 @@ from drake_singular.scenarios.schema import (
 )
 
 __all__ = [
-    "NAMED_SINGULARITIES",
-    "ROBOTS",
     "load_scenario_file",
     "Criteria",
     "Scenario",

@@ -29,14 +29,6 @@ from drake_singular.laws.chang_khatib import ControllerGains
 from drake_singular.robots import ROBOTS as _ROBOT_SPECS
 from drake_singular.singularities import ROTATIONAL, TRANSLATIONAL
 
-#: The robot names a scenario may use (the keys of :data:`drake_singular.robots.ROBOTS`).
-ROBOTS = tuple(_ROBOT_SPECS)
-
-#: The singularities a scenario of each robot may name (snap_to, along, rotate_about,
-#: epsilons, criteria), with their kind: each RobotSpec's ``singularity_kinds`` (the
-#: planar 3R's numeric model has no fixed names to script).
-NAMED_SINGULARITIES = {name: dict(r.singularity_kinds) for name, r in _ROBOT_SPECS.items()}
-
 
 def _resolve_field_types(cls) -> None:
     # yaml_load_typed reads each field's `type`; strategy.py postpones annotations, so
@@ -147,7 +139,7 @@ class Scenario:
             raise ScenarioError(f"{where}: key '{key}': {msg}")
 
         if self.robot not in _ROBOT_SPECS:
-            bad("robot", f"unknown robot {self.robot!r}; known: {list(ROBOTS)}")
+            bad("robot", f"unknown robot {self.robot!r}; known: {list(_ROBOT_SPECS)}")
         n = _ROBOT_SPECS[self.robot].num_joints
         if len(self.q0) != n:
             bad("q0", f"{self.robot} has {n} joints, got {len(self.q0)} values")
@@ -159,7 +151,9 @@ class Scenario:
             bad("time_step", f"must be in (0, 0.01] s, got {self.time_step}")
         if self.posture not in ("up", "down", "+", "-"):
             bad("posture", f"must be up, down, + or -, got {self.posture!r}")
-        named = NAMED_SINGULARITIES[self.robot]
+        # the singularities a scenario may name (snap_to, along, rotate_about, epsilons,
+        # criteria), with their kind (the planar 3R's numeric model has no fixed names)
+        named = dict(_ROBOT_SPECS[self.robot].singularity_kinds)
         for i, name in enumerate(self.snap_to):
             if name not in named:
                 bad(

@@ -166,11 +166,6 @@ class Puma560Singularities(SingularityModel):
         return self._shoulder_point
 
     @property
-    def _o1(self) -> np.ndarray:
-        # Alias of shoulder_point for callers not yet switched (see notes/MODELS.md).
-        return self.shoulder_point
-
-    @property
     def full_reach(self) -> float:
         """Distance (m) of the wrist centre from :attr:`shoulder_point` at the elbow lock
         with the arm stretched: √((a2 + l3)² + d3²)."""

@@ -70,14 +70,6 @@ def check_task_rows(task_rows: Sequence[int] | None) -> tuple[int, ...]:
     return rows
 
 
-def model_plant(model: SingularityModel) -> MultibodyPlant | None:
-    """The plant ``model`` was built on (SingularityModel.plant), or None if unknown."""
-    plant = getattr(model, "plant", None)
-    if plant is None:  # a model without the public property (older SingularityModel)
-        plant = getattr(model, "_plant", None)
-    return plant
-
-
 def resolve_singularity_model(
     plant: MultibodyPlant,
     frame_E: Frame,
@@ -105,7 +97,7 @@ def resolve_singularity_model(
         )
     # A model evaluates frames of the plant it was built on (e.g. Puma560Singularities
     # of a PUMA plant handed the 3R plant): it must be this plant.
-    other = model_plant(singularities)
+    other = singularities.plant  # None if the model does not say
     if other is not None and other is not plant:
         raise ConfigurationError(
             f"singularities ({type(singularities).__name__}) was built for another plant "

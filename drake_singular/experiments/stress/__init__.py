@@ -51,10 +51,8 @@ from drake_singular.experiments.stress.probe import (
     ActuationProbe,
     random_actuation_checks,
     random_inputs,
-    snap_exactly,
 )
 from drake_singular.experiments.stress.report import run_stress
-from drake_singular.systems.disturbances import InputFaultInjector
 
 __all__ = [
     "FAULT_VARIANTS",
@@ -65,7 +63,6 @@ __all__ = [
     "Q_REGULAR",
     "SNAP_SETS",
     "ActuationProbe",
-    "InputFaultInjector",
     "commanded_excursion",
     "extreme_commands",
     "extreme_scenarios",
@@ -81,5 +78,4 @@ __all__ = [
     "run_stress",
     "scenario_case",
     "simulate_closed_loop",
-    "snap_exactly",
 ]

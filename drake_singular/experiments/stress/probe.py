@@ -11,7 +11,6 @@ from typing import Any
 import numpy as np
 from pydrake.common.eigen_geometry import AngleAxis
 from pydrake.math import RigidTransform, RotationMatrix
-from pydrake.multibody.plant import MultibodyPlant
 
 from drake_singular.robots import get_robot
 from drake_singular.systems.controller import SingularityController
@@ -80,12 +79,6 @@ class ActuationProbe:
         """False if the last :meth:`actuation` needed the law's non-finite fallback
         (gravity compensation plus damping in place of a NaN/inf torque)."""
         return bool(self.controller.tick_result(self.context).finite)
-
-
-def snap_exactly(plant: MultibodyPlant, q: Sequence[float], names: Sequence[str]) -> np.ndarray:
-    """Alias of ``Puma560Singularities(plant).snap_to(q, names)`` (the one snapper, exact
-    at the overhead root); kept for callers of the old name."""
-    return get_robot("puma560").make_singularity_model(plant).snap_to(q, names)
 
 
 def random_inputs(
