@@ -19,7 +19,10 @@ def test_every_subpackage_is_packaged():
         for p in (ROOT / "drake_singular").rglob("__init__.py")
     }
     assert in_tree - listed == set(), "add these to [tool.setuptools] packages"
-    assert listed - in_tree == {"drake_singular.models"}
+    # Besides the models, the listed packages without __init__.py hold only data (YAML).
+    for name in listed - in_tree - {"drake_singular.models"}:
+        where = ROOT.joinpath(*name.split("."))
+        assert where.name == "data" and list(where.glob("*.yaml")), name
     assert config["package-dir"]["drake_singular.models"] == "models"
 
 
