@@ -7,7 +7,7 @@ from pathlib import Path
 
 from drake_singular.cli.errors import UsageError
 
-HELP = "success rates, error and joint-rate percentiles and a plot from sweep rows"
+HELP = "success rates and metric percentiles per controller x singularity and x family, and figures"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -22,6 +22,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="write the success-vs-start-distance figure here",
     )
     parser.add_argument(
+        "--distributions",
+        metavar="OUT.png",
+        type=Path,
+        help="write the figure of each bounded metric's distribution per controller here",
+    )
+    parser.add_argument(
         "--spec",
         metavar="SPEC",
         help="only the rows of this sweep spec's current cases (drops rows left over "
@@ -32,7 +38,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     """Prints (or writes) the markdown report; writes the figure if asked."""
     from drake_singular.experiments.sweep import expand_cases, load_sweep_spec, read_rows
-    from drake_singular.experiments.sweep.report import markdown_report, plot_success_vs_distance
+    from drake_singular.experiments.sweep.report import (
+        markdown_report,
+        plot_metric_distributions,
+        plot_success_vs_distance,
+    )
 
     if not args.path.is_file():
         raise UsageError(f"no such file: {args.path}")
@@ -51,4 +61,6 @@ def run(args: argparse.Namespace) -> int:
         print(text)
     if args.plot:
         plot_success_vs_distance(rows, args.plot)
+    if args.distributions:
+        plot_metric_distributions(rows, args.distributions)
     return 0

@@ -4,13 +4,17 @@ From the JSON Lines rows of :func:`~drake_singular.experiments.sweep.execution.r
 
 - success rate per controller × singularity (a case succeeds when it ran without error
   and met every acceptance criterion of its scenario);
-- percentiles (50 / 95 / max) of the max position error orthogonal to the active
-  singular directions (mm), of the max orientation error (mrad) and of the peak joint
-  rate (rad/s), over the cases that ran (an error row has no metrics);
+- percentiles (50 / 95 / max) of every metric an acceptance criterion bounds (the
+  position error orthogonal to the active singular directions in mm, the orientation
+  error in mrad, the final errors, the peak joint rate in rad/s, the peak torque and the
+  largest torque step in % of the limit), over the cases that ran (an error row has no
+  metrics), per controller × singularity and per controller × family;
 - the criteria most often missed, and the errors;
-- a figure (matplotlib, Agg canvas): success rate against the start's distance
+- figures (matplotlib, Agg canvas): success rate against the start's distance
   |sᵢ(q0)| to the family's singularity, one panel per singularity, one line per
-  controller (the cases started exactly at it are the points at 0).
+  controller (the cases started exactly at it are the points at 0); and the
+  distribution (empirical CDF) of each bounded metric, one panel per metric, one line
+  per controller, with the criterion's bound where the spec has one.
 """
 
 from __future__ import annotations
@@ -26,7 +30,11 @@ import numpy as np
 PERCENTILE_METRICS = {
     "max position error ⟂ singular directions": ("max_orthogonal_error_m", 1e3, "mm"),
     "max orientation error": ("max_orientation_error_rad", 1e3, "mrad"),
+    "final position error": ("final_position_error_m", 1e3, "mm"),
+    "final orientation error": ("final_orientation_error_rad", 1e3, "mrad"),
     "peak joint rate": ("max_joint_speed_rad_s", 1.0, "rad/s"),
+    "peak torque": ("max_torque_ratio", 100.0, "% of limit"),
+    "largest torque step": ("max_torque_step_ratio", 100.0, "% of limit per tick"),
 }
 SINGULARITY_ORDER = ("elbow", "overhead", "wrist")
 MEASURE_UNITS = {"elbow": " (m)", "overhead": " (m)", "wrist": " = |sin q5|"}
@@ -73,12 +81,13 @@ def percentiles(values: Iterable[float], qs: Sequence[float] = (50, 95, 100)) ->
     return out
 
 
-def summarize(rows: list[dict]) -> dict:
-    """Per (controller, singularity or ``"all"``): n, succeeded, errors, rate and, for each
-    of :data:`PERCENTILE_METRICS`, [p50, p95, max] in SI units."""
+def summarize(rows: list[dict], *, by: str = "singularity") -> dict:
+    """Per (controller, ``row[by]`` or ``"all"``): n, succeeded, errors, rate and, for each
+    of :data:`PERCENTILE_METRICS`, [p50, p95, max] in SI units. ``by`` is a row field:
+    ``"singularity"`` or ``"family"``."""
     groups = collections.defaultdict(list)
     for r in rows:
-        groups[(r["controller"], r["singularity"])].append(r)
+        groups[(r["controller"], r[by])].append(r)
         groups[(r["controller"], "all")].append(r)
     out = {}
     for key, rs in groups.items():
@@ -133,9 +142,35 @@ def markdown_report(rows: list[dict], *, source: str = "") -> str:
 
         title = f"{name.capitalize()} ({unit}): p50 / p95 / max"
         lines += _table(title, head, ctrls, sings, summary, cell)
-    lines += _missed_criteria(rows, ctrls) + _errors(rows)
+    lines += _family_table(rows, ctrls) + _missed_criteria(rows, ctrls) + _errors(rows)
     lines.append("")
     return "\n".join(lines)
+
+
+def _families(rows) -> list[str]:
+    ordered = sorted(rows, key=lambda r: (str(r.get("spec")), r.get("index", 0)))
+    return list(dict.fromkeys(r["family"] for r in ordered))
+
+
+def _family_table(rows, ctrls) -> list[str]:
+    """One row per family × controller: cases, success rate, p50 / p95 / max of each metric."""
+    summary = summarize(rows, by="family")
+    cols = [f"{name} ({unit})" for name, (_, _, unit) in PERCENTILE_METRICS.items()]
+    lines = ["", "## Per family: success rate and p50 / p95 / max of each metric", ""]
+    lines.append("| family | controller | success | " + " | ".join(cols) + " |")
+    lines.append("|---|---|---:|" + "---:|" * len(cols))
+    for fam in _families(rows):
+        for c in ctrls:
+            e = summary.get((c, fam))
+            if e is None:
+                continue
+            cells = [
+                " / ".join(_fmt(x * scale) for x in e[name])
+                for name, (_, scale, _) in PERCENTILE_METRICS.items()
+            ]
+            success = f"{100 * e['rate']:.0f} % ({e['succeeded']}/{e['n']})"
+            lines.append(f"| {fam} | {c} | {success} | " + " | ".join(cells) + " |")
+    return lines
 
 
 def _table(title, head, ctrls, sings, summary, cell) -> list[str]:
@@ -252,3 +287,71 @@ def plot_success_vs_distance(rows: list[dict], path: str | Path) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)
     return path
+
+
+#: Metric → the row's criteria key bounding it (``criteria`` of the case's scenario).
+CRITERIA_KEYS = {
+    "max_orthogonal_error_m": "max_orthogonal_error_m",
+    "max_orientation_error_rad": "max_orientation_error_rad",
+    "final_position_error_m": "final_position_error_m",
+    "final_orientation_error_rad": "final_orientation_error_rad",
+    "max_joint_speed_rad_s": "max_joint_speed_rad_s",
+    "max_torque_ratio": "max_torque_ratio",
+    "max_torque_step_ratio": "max_torque_step_ratio",
+}
+
+
+def ecdf(values: Iterable[float]) -> tuple[np.ndarray, np.ndarray]:
+    """(sorted finite values, fraction of cases ≤ each): the empirical CDF; inf is left
+    out of the values but counts in the denominator (it never reaches ≤ any bound)."""
+    v = np.asarray([x for x in values if not math.isnan(x)], float)
+    if v.size == 0:
+        return np.zeros(0), np.zeros(0)
+    finite = np.sort(v[np.isfinite(v)])
+    return finite, np.arange(1, finite.size + 1) / v.size
+
+
+def plot_metric_distributions(rows: list[dict], path: str | Path) -> Path:
+    """Writes the distributions figure (PNG): per bounded metric, the empirical CDF over
+    the cases of each controller (log scale), our controller against every baseline; a
+    dashed line at the criterion's bound when the rows agree on one."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    metrics = list(PERCENTILE_METRICS.items())
+    ncol = 4
+    nrow = math.ceil(len(metrics) / ncol)
+    fig = Figure(figsize=(4.0 * ncol, 3.2 * nrow), layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(nrow, ncol, squeeze=False).ravel()
+    ctrls = _controllers(rows)
+    for ax, (name, (key, scale, unit)) in zip(axes, metrics, strict=False):
+        for i, c in enumerate(ctrls):
+            x, y = ecdf(_metric(r, key) * scale for r in rows if r["controller"] == c)
+            if x.size:  # a rise from 0 at the smallest value, so one case shows too
+                x = np.maximum(np.r_[x[0], x], 1e-9 * scale)
+                ax.step(x, 100 * np.r_[0.0, y], where="post", color=f"C{i % 10}",
+                        lw=2.2 if c == "singularity" else 1.2, label=c)  # fmt: skip
+        bound = _common_bound(rows, CRITERIA_KEYS[key])
+        if bound is not None:
+            ax.axvline(bound * scale, color="k", ls="--", lw=1, label="criterion")
+        ax.set_xscale("log")
+        ax.set_title(name.replace("⟂", "⊥"), fontsize="medium")  # ⟂ is not in DejaVu Sans
+        ax.set_xlabel(unit)
+        ax.set_ylim(-2, 102)
+        ax.grid(True, alpha=0.3)
+    for ax in axes[len(metrics) :]:
+        ax.set_axis_off()
+    axes[0].set_ylabel("cases ≤ x (%)")
+    axes[0].legend(fontsize="x-small", loc="lower right")
+    fig.suptitle("Sweep: distribution of each bounded metric per controller")
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=100)
+    return path
+
+
+def _common_bound(rows: list[dict], key: str) -> float | None:
+    bounds = {(r.get("criteria") or {}).get(key) for r in rows}
+    bounds.discard(None)
+    return float(bounds.pop()) if len(bounds) == 1 else None

@@ -7,6 +7,7 @@ finishes, so a crashed sweep can be resumed from it.
 
 from __future__ import annotations
 
+import dataclasses
 import faulthandler
 import json
 import logging
@@ -35,7 +36,8 @@ def run_case(case: Case, timeout_s: float | None = None, *, hard_kill: bool = Tr
     """Runs one case; returns its row (a JSON-able dict). Never raises for a bad case.
 
     The row: the case's ``params`` (``case_id``, ``index``, family, singularity, start,
-    motion, grid values, controller), then ``passed`` (every acceptance criterion met
+    motion, grid values, controller), ``criteria`` (the scenario's acceptance bounds,
+    SI units, null where a criterion is off), then ``passed`` (every acceptance criterion met
     and no error), ``failures`` (the criteria missed), ``metrics`` (the
     ``run_scenario`` metrics, non-finite numbers as null; null if the case failed to
     run), ``error`` (the exception text, or null), ``drake_warnings`` (how many warnings
@@ -50,7 +52,7 @@ def run_case(case: Case, timeout_s: float | None = None, *, hard_kill: bool = Tr
     then sees a dead worker and re-runs or reports the case.
     """
     t0, cpu0 = time.perf_counter(), time.process_time()
-    row = {"case_id": case.case_id, "index": case.index, **case.params}
+    row = {"case_id": case.case_id, "index": case.index, **case.params, **_criteria(case)}
     watchdog = hard_kill and timeout_s is not None
     if watchdog:
         faulthandler.dump_traceback_later(2 * timeout_s + 30.0, exit=True)
@@ -78,6 +80,10 @@ def run_case(case: Case, timeout_s: float | None = None, *, hard_kill: bool = Tr
         worker=f"{socket.gethostname()}:{os.getpid()}",
     )
     return jsonable(row)
+
+
+def _criteria(case: Case) -> dict:
+    return {"criteria": dataclasses.asdict(case.scenario.criteria)}
 
 
 def _simulate(case: Case, timeout_s: float | None, t0: float):
@@ -125,6 +131,7 @@ def error_row(case: Case, error: str) -> dict:
             "case_id": case.case_id,
             "index": case.index,
             **case.params,
+            **_criteria(case),
             "passed": False,
             "failures": [],
             "metrics": None,
