@@ -3,6 +3,9 @@ robot facts (:mod:`.registry`: :class:`RobotSpec`, :data:`ROBOTS`, :func:`get_ro
 
 from drake_singular.robots.models import (
     ELBOW_POSTURE_SIGNS,
+    IIWA14_JOINT_NAMES,
+    IIWA14_POSES,
+    IIWA14_URL,
     PACKAGE_NAME,
     PLANAR_3R_JOINT_NAMES,
     PLANAR_3R_URL,
@@ -10,6 +13,7 @@ from drake_singular.robots.models import (
     PUMA560_JOINT_NAMES,
     PUMA560_POSES,
     PUMA560_URL,
+    add_iiwa14,
     add_planar_3r,
     add_puma560,
     elbow_posture_sign,
@@ -20,6 +24,7 @@ from drake_singular.robots.models import (
 )
 from drake_singular.robots.registry import (
     FULL_TASK_ROWS,
+    IIWA14,
     PLANAR_3R,
     PUMA560,
     ROBOTS,
@@ -30,6 +35,11 @@ from drake_singular.singularities.puma560 import is_puma560
 
 __all__ = [
     "ELBOW_POSTURE_SIGNS",
+    "IIWA14",
+    "IIWA14_JOINT_NAMES",
+    "IIWA14_POSES",
+    "IIWA14_URL",
+    "add_iiwa14",
     "FULL_TASK_ROWS",
     "PACKAGE_NAME",
     "PLANAR_3R",

@@ -22,6 +22,7 @@ from drake_singular.singularities.puma560 import PUMA560_JOINT_NAMES
 PACKAGE_NAME = "drake_singular"
 PUMA560_URL = f"package://{PACKAGE_NAME}/puma560.urdf"
 PLANAR_3R_URL = f"package://{PACKAGE_NAME}/planar_3r.urdf"
+IIWA14_URL = f"package://{PACKAGE_NAME}/iiwa14.urdf"
 PLANAR_3R_JOINT_NAMES = ("joint1", "joint2", "joint3")
 
 #: Named poses of the toolbox (rad).
@@ -114,6 +115,29 @@ def add_planar_3r(plant: MultibodyPlant, *, model_name: str | None = None) -> Mo
     The operational point is the origin of body ``ee`` at the tip of ``link3``.
     """
     return _add_welded(plant, PLANAR_3R_URL, model_name)
+
+
+#: The KUKA LBR iiwa 14's joints, base to flange.
+IIWA14_JOINT_NAMES = tuple(f"iiwa_joint_{i}" for i in range(1, 8))
+
+#: Named poses of the iiwa 14 (rad): ``zero`` (straight up; the elbow, shoulder and wrist
+#: locks at once) and ``home`` (flange pointing down about 0.5 m in front of the base,
+#: well conditioned: the singular values of its flange Jacobian are 1.86 … 0.25).
+IIWA14_POSES = {
+    "zero": (0.0,) * 7,
+    "home": (0.0, 0.5, 0.0, -1.8, 0.0, 0.85, 0.0),
+}
+
+
+def add_iiwa14(plant: MultibodyPlant, *, model_name: str | None = None) -> ModelInstanceIndex:
+    """Adds the KUKA LBR iiwa 14 (7 revolute joints, models/iiwa14.urdf), base welded.
+
+    Its kinematics, limits and inertias are those of Drake's ``iiwa_description`` (see
+    the model file's header and ``models/LICENSE-iiwa14.txt``); joint damping is zero.
+    The operational frame is ``ee``: the flange centre, 0.045 m beyond link 7, z along
+    the flange normal.
+    """
+    return _add_welded(plant, IIWA14_URL, model_name)
 
 
 def joint_effort_limits(plant: MultibodyPlant) -> list[float]:

@@ -17,10 +17,13 @@ from pydrake.multibody.tree import Frame, ModelInstanceIndex
 
 from drake_singular.errors import ConfigurationError, UnknownNameError
 from drake_singular.robots.models import (
+    IIWA14_JOINT_NAMES,
+    IIWA14_POSES,
     PLANAR_3R_JOINT_NAMES,
     PLANAR_TASK_ROWS,
     PUMA560_JOINT_NAMES,
     PUMA560_POSES,
+    add_iiwa14,
     add_planar_3r,
     add_puma560,
     elbow_posture_sign,
@@ -173,9 +176,30 @@ PLANAR_3R = RobotSpec(
     posture_signs=_no_postures,
 )
 
+
+# -- the KUKA LBR iiwa 14 (7 DoF, redundant for the 6-D task) ----------------------------
+
+
+def _add_iiwa14(plant: MultibodyPlant, friction: bool) -> ModelInstanceIndex:
+    # The model file has no joint damping: friction changes nothing.
+    return add_iiwa14(plant)
+
+
+IIWA14 = RobotSpec(
+    name="iiwa14",
+    joint_names=IIWA14_JOINT_NAMES,
+    frame="ee",  # the flange centre
+    task_rows=FULL_TASK_ROWS,
+    poses=_frozen(IIWA14_POSES),
+    singularity_kinds=_frozen({}),  # the numeric model: no fixed names to script
+    adder=_add_iiwa14,
+    model_factory=_numeric_model,
+    posture_signs=_no_postures,
+)
+
 #: Robot name → RobotSpec, filled here explicitly.
 ROBOTS: Mapping[str, RobotSpec] = MappingProxyType(
-    {PUMA560.name: PUMA560, PLANAR_3R.name: PLANAR_3R}
+    {PUMA560.name: PUMA560, PLANAR_3R.name: PLANAR_3R, IIWA14.name: IIWA14}
 )
 
 
