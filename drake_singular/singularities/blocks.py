@@ -13,7 +13,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from drake_singular.singularities.base import TRANSLATIONAL, Kind
+from drake_singular.singularities.base import TRANSLATIONAL, Kind, Singularity
 
 #: Relative tolerance for rank(J) and for J_r's rank (σ > RANK_RTOL · σ_max).
 RANK_RTOL = 1e-9
@@ -248,3 +248,52 @@ def type_numbers(
         if np.linalg.norm(a) > 0:
             axis_turn = a / np.linalg.norm(a)
     return TypeNumbers(turn, c2, axis_turn, reach_sign)
+
+
+def _task_vector(c: Candidate, m: int, idx: tuple[list[int], list[int]]) -> np.ndarray:
+    """A singular direction in task-row coordinates (idx: the translational and the
+    rotational rows' positions in the m task rows)."""
+    t = np.zeros(m)
+    t[idx[0] if c.kind == TRANSLATIONAL else idx[1]] = c.u
+    return t
+
+
+def classify(
+    J: np.ndarray,
+    dJ: np.ndarray,
+    found: list[Candidate],
+    epsilons: dict[str, float],
+    L: float,
+    idx: tuple[list[int], list[int]],
+    tol: float,
+) -> list[tuple[Singularity, float, float, float]]:
+    """The Type test of each candidate against the other active ones (σ < ε): Type 1 if
+    c2/L (translational, L in m) or c2 (rotational) exceeds max(turn, tol), else Type 2.
+    Returns (singularity, turn, c2, c2 dimensionless) per candidate."""
+    results = []
+    cache: dict[tuple[str, ...], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+    m = J.shape[0]
+    for c in found:
+        others = [g for g in found if g is not c and g.sigma < epsilons[g.name]]
+        key = tuple(sorted([c.name] + [g.name for g in others]))
+        if key not in cache:
+            D = np.column_stack([_task_vector(g, m, idx) for g in [c] + others])
+            cache[key] = reduced_null_space(J, dJ, D)
+        tn = type_numbers(J, c, _task_vector(c, m, idx), cache[key])
+        c2d = tn.c2 / L if c.kind == TRANSLATIONAL else tn.c2
+        typ = 1 if c2d > max(tn.turn, tol) else 2
+        singularity = Singularity(
+            name=c.name,
+            type=typ,
+            measure=c.sigma,
+            gradient=c.grad,
+            epsilon=epsilons[c.name],
+            direction=c.B @ c.u,
+            kind=c.kind,
+            direction_jacobian=c.du,
+            measure_bias=c.bias,
+            turn_axis=tn.turn_axis if typ == 2 else None,
+            reach_sign=tn.reach_sign if typ == 1 else 0.0,
+        )
+        results.append((singularity, tn.turn, tn.c2, c2d))
+    return results

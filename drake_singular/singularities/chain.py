@@ -1,5 +1,15 @@
-"""The kinematic chain of an arm at its default configuration (shoulder point, lever
-arm) and the argument checks of :class:`~drake_singular.singularities.numeric.GenericSingularities`.
+"""The kinematic chain of an arm: the closed-form derivatives of its Jacobian, the
+shoulder point and lever arm at the default configuration, and the argument checks of
+:class:`~drake_singular.singularities.numeric.GenericSingularities`.
+
+Closed-form ∂J/∂q (serial chain of revolute and prismatic joints, rows ``[ω; v]`` in W,
+columns per joint velocity, J of a point Ep): column i of J at q *is* the twist ξᵢ of
+joint i referred to the point r = Ep(q) — revolute ``(zᵢ, zᵢ × (r − oᵢ))``, prismatic
+``(0, zᵢ)`` — so no joint origin is needed. A twist fixed in the body moved by joint j
+changes as ∂ξᵢ/∂qⱼ = [ξⱼ, ξᵢ] for j before i in the chain (0 otherwise), with the Lie
+bracket [(ω₁, v₁), (ω₂, v₂)] = (ω₁ × ω₂, ω₁ × v₂ − ω₂ × v₁) — for a revolute j that is
+∂zᵢ/∂qⱼ = zⱼ × zᵢ and ∂oᵢ/∂qⱼ = zⱼ × (oᵢ − oⱼ), for a prismatic j ∂oᵢ/∂qⱼ = zⱼ. The
+point moves too: ∂J_vᵢ/∂qⱼ = [ξⱼ, ξᵢ]_v + ωᵢ × J_vⱼ for every j (∂Ep/∂qⱼ = J_vⱼ).
 """
 
 from __future__ import annotations
@@ -10,9 +20,10 @@ from typing import Any
 
 import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
-from pydrake.multibody.tree import Frame, RevoluteJoint
+from pydrake.multibody.tree import Frame, PrismaticJoint, RevoluteJoint
 
 from drake_singular.errors import ConfigurationError
+from drake_singular.singularities.blocks import cross_columns
 
 
 def _positive(label: str, val: Any, what: str = "a number > 0") -> float:
@@ -21,6 +32,19 @@ def _positive(label: str, val: Any, what: str = "a number > 0") -> float:
     except (TypeError, ValueError):
         raise ConfigurationError(f"{label} must be {what}, got {val!r}") from None
     return x
+
+
+def check_plant(plant: Any) -> None:
+    """A finalized MultibodyPlant with q̇ = v, or ConfigurationError."""
+    if not isinstance(plant, MultibodyPlant):
+        raise ConfigurationError(f"plant must be a MultibodyPlant, got {type(plant).__name__}")
+    if not plant.is_finalized():
+        raise ConfigurationError("GenericSingularities: the plant must be finalized")
+    if plant.num_positions() != plant.num_velocities():
+        raise ConfigurationError(
+            "GenericSingularities needs q̇ = v (revolute/prismatic joints only); the plant "
+            f"has {plant.num_positions()} positions and {plant.num_velocities()} velocities"
+        )
 
 
 def check_epsilon(label: str, val: Any) -> float:
@@ -89,6 +113,76 @@ def joint_chain(plant: MultibodyPlant, frame_E: Frame) -> list[Any]:
             chain.append(j)
         b = int(j.parent_body().index())
     return chain[::-1]
+
+
+def serial_velocity_indices(plant: MultibodyPlant, frame_E: Frame) -> np.ndarray | None:
+    """The velocity indices of the joints from the world to frame_E's body, base first,
+    if every movable joint there is revolute or prismatic and the path reaches the
+    world; None otherwise (a floating, ball, planar, universal, screw… joint, or a body
+    not connected to the world by joints): then the closed form does not apply."""
+    inboard = {}
+    for ji in plant.GetJointIndices():
+        j = plant.get_joint(ji)
+        inboard[int(j.child_body().index())] = j
+    world = int(plant.world_body().index())
+    out, b = [], int(frame_E.body().index())
+    while b != world:
+        if b not in inboard:
+            return None
+        j = inboard[b]
+        if j.num_velocities() > 0:
+            if not isinstance(j, (RevoluteJoint, PrismaticJoint)) or j.num_positions() != 1:
+                return None
+            if j.position_start() != j.velocity_start():
+                return None
+            out.append(j.velocity_start())
+        b = int(j.parent_body().index())
+    return np.array(out[::-1], dtype=int)
+
+
+def _bracket(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Lie bracket of twists stacked along axis 0 (6 × …, rows [ω; v])."""
+    return np.concatenate(
+        [cross_columns(a[:3], b[:3]), cross_columns(a[:3], b[3:]) - cross_columns(b[:3], a[3:])]
+    )
+
+
+def jacobian_derivatives(J: np.ndarray, chain: np.ndarray) -> np.ndarray:
+    """∂J/∂qⱼ (n × 6 × n, [j, row, column]) of the 6 × n spatial Jacobian J of a point
+    (rows [ω; v] in W, rad/s and m/s per rad/s or m/s) for the serial chain ``chain``
+    (velocity indices, base first); the rule is in the module docstring (1/rad or 1/m
+    per unit of qⱼ)."""
+    n, k = J.shape[1], len(chain)
+    X = J[:, chain]  # 6 × k, the joint twists at r = Ep
+    A = np.repeat(X[:, :, None], k, axis=2)  # ξ_a in [:, a, b]
+    B = np.repeat(X[:, None, :], k, axis=1)  # ξ_b in [:, a, b]
+    dX = _bracket(A, B) * np.tri(k, k, -1).T  # [ξ_a, ξ_b] for a < b
+    dX[3:] += cross_columns(B[:3], np.repeat(X[3:, :, None], k, axis=2))  # ω_b × v_a
+    out = np.zeros((n, 6, n))
+    out[np.ix_(chain, np.arange(6), chain)] = np.transpose(dX, (1, 0, 2))
+    return out
+
+
+def jacobian_second_derivative(J: np.ndarray, chain: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """d²/dt² J(q + t v) at t = 0 (6 × n) for the serial chain: with V₍<ᵢ₎ = Σ_{j<i} vⱼξⱼ,
+    ξ̇ᵢ = [V₍<ᵢ₎, ξᵢ], ξ̈ᵢ = [V̇₍<ᵢ₎, ξᵢ] + [V₍<ᵢ₎, ξ̇ᵢ] (twists at the fixed point r = Ep(q));
+    the point's column J_vᵢ = vᵢ(r) + ωᵢ × (Ep − r) adds 2 ω̇ᵢ × ṗ + ωᵢ × p̈, ṗ = J_v v,
+    p̈ = J̇_v v. Units: those of J per (rad/s)² (v in rad/s or m/s)."""
+    X = J[:, chain]
+    vc = np.asarray(v, float)[chain]
+    k = len(chain)
+    V = np.cumsum(X * vc, axis=1) - X * vc  # exclusive: Σ_{a<b} v_a ξ_a
+    dX = _bracket(V, X)
+    dV = np.cumsum(dX * vc, axis=1) - dX * vc
+    ddX = _bracket(dV, X) + _bracket(V, dX)
+    pd = X[3:] @ vc
+    dXv = dX[3:] + cross_columns(X[:3], np.repeat(pd[:, None], k, axis=1))  # J̇_v columns
+    pdd = dXv @ vc
+    ddX[3:] += 2 * cross_columns(dX[:3], np.repeat(pd[:, None], k, axis=1))
+    ddX[3:] += cross_columns(X[:3], np.repeat(pdd[:, None], k, axis=1))
+    out = np.zeros((6, J.shape[1]))
+    out[:, chain] = ddX
+    return out
 
 
 def shoulder_and_lever(

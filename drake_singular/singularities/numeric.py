@@ -12,10 +12,15 @@ controller uses them (:mod:`drake_singular.singularities.frame`):
   singular value (dimensionless, rad/s per rad/s).
 
 A fixed number of each is reported, smallest first, named ``trans0, …`` and ``rot0, …``.
-Measures are ≥ 0 and continued through zero for the gradient (central differences,
-:data:`FD_STEP` rad; ``measure_bias`` a second difference along v, :data:`FD_STEP_BIAS`
-rad). Signs are deterministic: translational outward from the shoulder point,
-rotational along the cross product of the first strong column pair.
+Measures are ≥ 0 and continued through zero for the gradient. Derivatives (gradient,
+direction Jacobian, ``measure_bias`` = vᵀ∇²σ v, the Type test's ∂J/∂q) are in closed
+form from one plant Jacobian: ∂J/∂q of the serial chain from J's columns (:mod:`.chain`),
+the singular values' and vectors' perturbation (:mod:`.perturbation`). Central
+differences on the plant (:mod:`.finite_differences`, :data:`FD_STEP`,
+:data:`FD_STEP_BIAS` rad) only where that does not apply: a joint between the world and
+E that is not revolute or prismatic, and, with rotational directions, exactly at a
+translational singularity. Signs are deterministic: translational outward from the
+shoulder point, rotational along the cross product of the first strong column pair.
 
 Type (paper section 4): with N the null space of the reduced Jacobian, ``turn`` =
 ‖(∂u/∂q) N‖ (rad/rad) and ``c2`` = the largest |eigenvalue| of the second derivative of
@@ -27,7 +32,8 @@ the measured table and the costs are in BUILD_NOTES.md ("The numeric singularity
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from functools import partial
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -49,22 +55,39 @@ from drake_singular.singularities.blocks import (
     Block,
     Candidate,
     block_svds,
-    continue_vector,
+    classify,
     oriented_base_vectors,
-    reduced_null_space,
-    type_numbers,
 )
 from drake_singular.singularities.chain import (
     check_count,
     check_epsilon,
     check_length,
+    check_plant,
     check_task_rows,
+    jacobian_derivatives,
+    jacobian_second_derivative,
     joint_chain,
+    serial_velocity_indices,
     shoulder_and_lever,
+)
+from drake_singular.singularities.finite_differences import (
+    FD_STEP,
+    FD_STEP_BIAS,
+    configuration_stack,
+    fd_derive,
+    plant_jacobians,
+    stack_derivative,
+)
+from drake_singular.singularities.perturbation import (
+    Derived,
+    closed_form_derive,
+    rotational_block,
+    translational_block,
 )
 
 __all__ = [
     "DEGENERATE_RTOL",
+    "DERIVATIVES",
     "FD_STEP",
     "FD_STEP_BIAS",
     "RANK_RTOL",
@@ -79,8 +102,9 @@ ROW_NAMES = ("wx", "wy", "wz", "vx", "vy", "vz")
 #: Below this (per rad, dimensionless) neither the turn nor c2 counts: Type 2 (the point
 #: cannot be moved along the direction through the null space).
 TYPE_TOL = 1e-6
-FD_STEP = 1e-5  # rad, central differences for gradients and direction Jacobians
-FD_STEP_BIAS = 1e-4  # rad, second difference along v for measure_bias
+#: How the derivatives are taken: the closed form where it applies, or always the
+#: finite-difference fallback (for comparison).
+DERIVATIVES = ("closed_form", "finite_difference")
 
 
 class TypeCoefficients(NamedTuple):
@@ -128,6 +152,15 @@ class GenericSingularities(SingularityModel):
         num_translational, num_rotational: how many of the smallest singular values
             of each block to report; default (rows of the block − 1), at least 1 if
             the block has rows (PUMA: 2 and 2; 3R with rows (2, 3, 4): 1 and 1).
+        derivatives: ``"closed_form"`` (default): ∂J/∂q from J's columns (serial
+            chain of revolute and prismatic joints, :mod:`.chain`) and the singular
+            values' and vectors' derivatives by perturbation (:mod:`.perturbation`),
+            one plant Jacobian per analysis. The finite-difference fallback
+            (:mod:`.finite_differences`, 2n + 1 plant Jacobians) is still used where the
+            closed form does not apply — a joint between the world and E that is not
+            revolute or prismatic, or E's body not joined to the world — and exactly
+            at a translational singularity when rotational directions are reported.
+            ``"finite_difference"``: always the fallback.
 
     Raises:
         ConfigurationError: on any invalid argument, naming it and its value.
@@ -149,15 +182,12 @@ class GenericSingularities(SingularityModel):
         epsilon_rotational: float = DEFAULT_EPSILON_ROTATIONAL,
         num_translational: int | None = None,
         num_rotational: int | None = None,
+        derivatives: str = "closed_form",
     ):
-        if not isinstance(plant, MultibodyPlant):
-            raise ConfigurationError(f"plant must be a MultibodyPlant, got {type(plant).__name__}")
-        if not plant.is_finalized():
-            raise ConfigurationError("GenericSingularities: the plant must be finalized")
-        if plant.num_positions() != plant.num_velocities():
+        check_plant(plant)
+        if derivatives not in DERIVATIVES:
             raise ConfigurationError(
-                "GenericSingularities needs q̇ = v (revolute/prismatic joints only); the plant "
-                f"has {plant.num_positions()} positions and {plant.num_velocities()} velocities"
+                f"derivatives must be one of {DERIVATIVES}, got {derivatives!r}"
             )
         p = check_operational_point(plant, frame_E, p_EoEp_E)
         n = plant.num_velocities()
@@ -171,10 +201,13 @@ class GenericSingularities(SingularityModel):
         self._rows = rows
         self._rot = [i for i, r in enumerate(rows) if r < 3]  # positions in the task rows
         self._trans = [i for i, r in enumerate(rows) if r >= 3]
-        self._ctx = plant.CreateDefaultContext()  # scratch context for the FD stack
+        self._ctx = plant.CreateDefaultContext()  # scratch context for the FD fallback
         self._maps = self._make_maps()
         self._pairs = np.triu_indices(n, 1)
         self._chain = joint_chain(plant, frame_E)
+        serial = serial_velocity_indices(plant, frame_E)
+        #: velocity indices of the serial chain (base first) if the closed form applies
+        self._serial = serial if derivatives == "closed_form" else None
         self._o_ref, L_default = shoulder_and_lever(plant, frame_E, p, self._chain)
         if characteristic_length is not None:
             self.characteristic_length = check_length(characteristic_length)
@@ -202,17 +235,8 @@ class GenericSingularities(SingularityModel):
             )
 
     def _jacobians(self, Q: np.ndarray) -> np.ndarray:
-        """Task Jacobians (K × m × n) at the configurations Q (K × n)."""
-        plant, ctx, W = self._plant, self._ctx, self._plant.world_frame()
-        out = np.empty((len(Q), len(self._rows), self._n))
-        rows = list(self._rows)
-        for k, q in enumerate(Q):
-            plant.SetPositions(ctx, q)
-            J = plant.CalcJacobianSpatialVelocity(
-                ctx, JacobianWrtVariable.kV, self._frame_E, self._p, W, W
-            )
-            out[k] = J[rows]
-        return out
+        """Task Jacobians (K × m × n) at the configurations Q (K × n), on the scratch context."""
+        return plant_jacobians(self._plant, self._ctx, self._frame_E, self._p, self._rows, Q)
 
     def _scaled(self, J: np.ndarray) -> np.ndarray:
         Js = np.array(J, dtype=float, copy=True)
@@ -230,6 +254,12 @@ class GenericSingularities(SingularityModel):
         return maps
 
     # ------------------------------------------------------------------ public API
+    @property
+    def uses_closed_form(self) -> bool:
+        """True if the derivatives are taken in closed form (a serial chain of revolute
+        and prismatic joints from the world to E), False on the FD fallback."""
+        return self._serial is not None
+
     def singular_values(self, plant: MultibodyPlant, context: Any) -> np.ndarray:
         """Singular values (descending) of the scaled task Jacobian, rows ``[L·ω; v]``
         (task rows only), in m/s per rad/s."""
@@ -271,24 +301,62 @@ class GenericSingularities(SingularityModel):
     # ------------------------------------------------------------------ internals
     def _evaluate(self, plant: MultibodyPlant, context: Any, v: Any) -> list[_Evaluation]:
         self._check_plant(plant)
-        n, h = self._n, FD_STEP
         q = np.asarray(plant.GetPositions(context), float)
         if v is None:
             v = plant.GetVelocities(context)
-        v = np.asarray(v, float).reshape(n)
+        v = np.asarray(v, float).reshape(self._n)
+        if self._serial is not None:
+            out = self._evaluate_closed_form(context, v)
+            if out is not None:
+                return out
+        return self._evaluate_fd(q, v)
+
+    def _point(self, context: Any) -> np.ndarray:
+        W = self._plant.world_frame()
+        return self._plant.CalcPointsPositions(
+            context, self._frame_E, self._p.reshape(3, 1), W
+        ).ravel()
+
+    def _evaluate_closed_form(self, context: Any, v: np.ndarray) -> list[_Evaluation] | None:
+        """The closed form (one plant Jacobian and the point); None exactly at a
+        translational singularity with a rotational block (the FD fallback's case)."""
+        assert self._serial is not None
+        W, rows = self._plant.world_frame(), list(self._rows)
+        J6 = self._plant.CalcJacobianSpatialVelocity(
+            context, JacobianWrtVariable.kV, self._frame_E, self._p, W, W
+        )
+        J, dJ = J6[rows], jacobian_derivatives(J6, self._serial)[:, rows, :]
+        moving = bool(np.any(v))
+        J2 = jacobian_second_derivative(J6, self._serial, v)[rows] if moving else None
+        trans, rot = block_svds(J[None], dJ, self._trans, self._rot, self._r_t, self._r_r)
+        if trans is not None and int(trans.degenerate[0]) and self._k[ROTATIONAL]:
+            return None
+        vv = v if moving else None
+        p_Ep = self._point(context)
+        found = []
+        for kind, prefix, blk in ((TRANSLATIONAL, "trans", trans), (ROTATIONAL, "rot", rot)):
+            if not self._k[kind]:
+                continue
+            assert blk is not None
+            if kind == TRANSLATIONAL:
+                bd = translational_block(J, dJ, J2, self._trans)
+            else:
+                bd = rotational_block(J, dJ, J2, vv, self._trans, self._rot)
+            bd = bd._replace(A=blk.A[0])  # the SVD's (accurate next to a singularity)
+            U, S, T = blk.U[0], blk.S[0], self._maps[kind][1]
+
+            derive = partial(closed_form_derive, U, S, bd, T, vv)
+            found += self._candidates(kind, prefix, blk, p_Ep, derive)
+        return self._classify(J, dJ, found)
+
+    def _evaluate_fd(self, q: np.ndarray, v: np.ndarray) -> list[_Evaluation]:
+        """The finite-difference fallback (:mod:`.finite_differences`)."""
         vnorm = float(np.linalg.norm(v))
-        steps = np.repeat(np.eye(n), 2, axis=0) * np.tile([h, -h], n)[:, None]
-        Q = [q[None, :], q + steps]  # q, q + h e_1, q − h e_1, …
-        if vnorm > 0:
-            Q.append(q + np.outer([FD_STEP_BIAS, -FD_STEP_BIAS], v / vnorm))
-        J = self._jacobians(np.vstack(Q))
-        plus, minus = slice(1, 2 * n + 1, 2), slice(2, 2 * n + 2, 2)
-        dJ = (J[plus] - J[minus]) / (2 * h)  # n × m × n
+        J = self._jacobians(configuration_stack(q, v))
+        dJ = stack_derivative(J)
         trans, rot = block_svds(J, dJ, self._trans, self._rot, self._r_t, self._r_r)
         self._plant.SetPositions(self._ctx, q)
-        p_Ep = self._plant.CalcPointsPositions(
-            self._ctx, self._frame_E, self._p.reshape(3, 1), self._plant.world_frame()
-        ).ravel()
+        p_Ep = self._point(self._ctx)
         # no second difference across a discontinuous hold space (see the module doc)
         rot_undefined = trans is not None and bool(trans.ambiguous[0])  # type: ignore[index]
         found = []
@@ -296,89 +364,44 @@ class GenericSingularities(SingularityModel):
             if not self._k[kind]:
                 continue
             assert blk is not None
-            undefined = kind == ROTATIONAL and rot_undefined
-            found += self._candidates(kind, prefix, blk, p_Ep, vnorm, undefined)
+            T, undefined = self._maps[kind][1], kind == ROTATIONAL and rot_undefined
+
+            derive = partial(fd_derive, blk, T, vnorm, undefined)
+            found += self._candidates(kind, prefix, blk, p_Ep, derive)
         return self._classify(J[0], dJ, found)
 
     def _candidates(
-        self, kind: Kind, prefix: str, blk: Block, p_Ep: np.ndarray, vnorm: float, undefined: bool
+        self,
+        kind: Kind,
+        prefix: str,
+        blk: Block,
+        p_Ep: np.ndarray,
+        derive: Callable[[np.ndarray, int, int, bool], Derived],
     ) -> list[Candidate]:
-        """The block's reported directions with their measures and derivatives."""
-        n, h = self._n, FD_STEP
-        plus, minus = slice(1, 2 * n + 1, 2), slice(2, 2 * n + 2, 2)
+        """The block's reported directions with their measures and derivatives
+        (``derive(u, i, deg0, degenerate)`` -> σ, ∂σ/∂q, ∂axis/∂q, vᵀ∇²σ v)."""
         T = self._maps[kind][1]
         deg0 = int(blk.degenerate[0])
         base = oriented_base_vectors(kind, blk, self._k[kind], T, p_Ep - self._o_ref, self._pairs)
         out = []
         for i, u in enumerate(base):
-            degenerate = i < deg0
-            uk, sk, wk = continue_vector(blk, u, deg0 if degenerate else 1)
-            # σ continued through zero: its sign follows the right singular vector,
-            # referred to q's (or, exactly at σ = 0, to the + side of each pair)
-            if degenerate:
-                ref = np.empty_like(wk)
-                ref[plus], ref[minus] = wk[plus], wk[plus]
-                if vnorm > 0:
-                    ref[-2:] = wk[-2]
-            else:
-                ref = np.broadcast_to(wk[0], wk.shape)
-            s_signed = sk * np.where(np.sum(wk * ref, axis=1) < 0, -1.0, 1.0)
-            grad = (s_signed[plus] - s_signed[minus]) / (2 * h)
-            if degenerate and np.any(grad):
-                grad = grad * np.sign(grad[np.argmax(np.abs(grad))])
-            axes = uk @ T.T
-            du = (axes[plus] - axes[minus]).T / (2 * h)
-            bias = 0.0
-            if vnorm > 0 and not undefined:
-                s0 = 0.0 if degenerate else sk[0]
-                bias = vnorm**2 * (s_signed[-2] + s_signed[-1] - 2 * s0) / FD_STEP_BIAS**2
+            sigma, grad, du, bias = derive(u, i, deg0, i < deg0)
             out.append(
                 Candidate(
                     kind=kind,
                     name=f"{prefix}{i}",
                     u=u,
                     axis=T @ u,
-                    sigma=float(sk[0]),
+                    sigma=sigma,
                     grad=grad,
                     du=du,
-                    bias=float(bias),
+                    bias=bias,
                     B=self._maps[kind][0],
                 )
             )
         return out
 
-    def _task_vector(self, c: Candidate) -> np.ndarray:
-        """A singular direction in task-row coordinates."""
-        t = np.zeros(len(self._rows))
-        idx = self._trans if c.kind == TRANSLATIONAL else self._rot
-        t[idx] = c.u
-        return t
-
     def _classify(self, J: np.ndarray, dJ: np.ndarray, found: list[Candidate]) -> list[_Evaluation]:
         """The Type test of each candidate against the other active ones."""
-        results = []
-        cache: dict[tuple[str, ...], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
-        for c in found:
-            others = [g for g in found if g is not c and g.sigma < self.epsilons[g.name]]
-            key = tuple(sorted([c.name] + [g.name for g in others]))
-            if key not in cache:
-                D = np.column_stack([self._task_vector(g) for g in [c] + others])
-                cache[key] = reduced_null_space(J, dJ, D)
-            tn = type_numbers(J, c, self._task_vector(c), cache[key])
-            c2d = tn.c2 / self.characteristic_length if c.kind == TRANSLATIONAL else tn.c2
-            typ = 1 if c2d > max(tn.turn, TYPE_TOL) else 2
-            singularity = Singularity(
-                name=c.name,
-                type=typ,
-                measure=c.sigma,
-                gradient=c.grad,
-                epsilon=self.epsilons[c.name],
-                direction=c.B @ c.u,
-                kind=c.kind,
-                direction_jacobian=c.du,
-                measure_bias=c.bias,
-                turn_axis=tn.turn_axis if typ == 2 else None,
-                reach_sign=tn.reach_sign if typ == 1 else 0.0,
-            )
-            results.append(_Evaluation(singularity, tn.turn, tn.c2, c2d))
-        return results
+        L, idx = self.characteristic_length, (self._trans, self._rot)
+        return [_Evaluation(*r) for r in classify(J, dJ, found, self.epsilons, L, idx, TYPE_TOL)]
