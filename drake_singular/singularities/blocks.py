@@ -97,7 +97,10 @@ def block_svds(
         MZ = J[:, rot, :] @ Z  # K × m_r × (n − r_t)
         U, S, _ = np.linalg.svd(MZ)
         S = S[:, :r_r]
-        deg = r_r - np.sum(S > DEGENERATE_RTOL * np.maximum(S[:, :1], 1e-300), axis=1)
+        # relative to the unrestricted J_ω as well: a one-row block (planar arms) would
+        # otherwise never count its σ as 0 (σ > 1e-8 σ)
+        scale = np.maximum(S[:, 0], np.sqrt(np.sum(J[:, rot, :] ** 2, axis=(1, 2))))
+        deg = r_r - np.sum(S > DEGENERATE_RTOL * np.maximum(scale, 1e-300)[:, None], axis=1)
         rot_blk = Block(U=U, S=S, A=MZ @ np.transpose(Z, (0, 2, 1)), degenerate=deg)
     return trans_blk, rot_blk
 
@@ -234,7 +237,7 @@ def type_numbers(
     # second derivative of the u-coordinate along curves q(t) that hold J_r's
     # coordinates: x'' = (I − J J_r⁺ Eᵀ) T(n, n), T(a, b) = Σ_j a_j (∂J/∂q_j) b
     rho = u_t - (u_t @ J) @ PJ_pinv
-    Hu = np.tensordot(rho, H, axes=1)
+    Hu = (rho @ H.reshape(len(rho), -1)).reshape(H.shape[1:])
     if Hu.shape == (1, 1):
         c2 = abs(float(Hu[0, 0]))
         reach_sign = float(np.sign(Hu[0, 0]))

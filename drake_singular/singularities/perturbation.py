@@ -36,6 +36,11 @@ class BlockDerivatives(NamedTuple):
     A2: np.ndarray | None  # m_b × n, d²/dt² A(q + t v), None without v
 
 
+def _along(v: np.ndarray, d: np.ndarray) -> np.ndarray:
+    """Σⱼ vⱼ d[j] (the derivative along v; np.tensordot costs ~20 µs here)."""
+    return (v @ d.reshape(len(v), -1)).reshape(d.shape[1:])
+
+
 def translational_block(
     J: np.ndarray, dJ: np.ndarray, J2: np.ndarray | None, trans: list[int]
 ) -> BlockDerivatives:
@@ -67,7 +72,7 @@ def rotational_block(
     dA = dJw @ P + np.einsum("ab,jbc->jac", Jw, dP)
     if J2 is None or v is None:
         return BlockDerivatives(Jw @ P, dA, None)
-    J1, P1, Jw1 = (np.tensordot(v, d, axes=1) for d in (dJv, dP, dJw))
+    J1, P1, Jw1 = (_along(v, d) for d in (dJv, dP, dJw))
     Jp1 = -Jp @ J1 @ Jp + P @ J1.T @ G
     Y = -Jp1 @ J1 @ P - Jp @ J2[trans] @ P - Jp @ J1 @ P1
     P2 = Y + Y.T
@@ -117,7 +122,7 @@ def vector_derivatives(
         grad = dAtu @ (g / sigma)
     bias = 0.0
     if v is not None and blk.A2 is not None and np.any(v):
-        A1 = np.tensordot(v, dA, axes=1)
+        A1 = _along(v, dA)
         u1 = du @ v
         g1 = A1.T @ u + A.T @ u1
         h = blk.A2.T @ u + 2 * (A1.T @ u1)
