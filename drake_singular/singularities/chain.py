@@ -23,7 +23,6 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import Frame, PrismaticJoint, RevoluteJoint
 
 from drake_singular.errors import ConfigurationError
-from drake_singular.singularities.blocks import cross_columns
 
 
 def _positive(label: str, val: Any, what: str = "a number > 0") -> float:
@@ -140,11 +139,20 @@ def serial_velocity_indices(plant: MultibodyPlant, frame_E: Frame) -> np.ndarray
     return np.array(out[::-1], dtype=int)
 
 
+#: The Levi-Civita symbol: (a × b)ᵢ = εᵢⱼₖ aⱼ bₖ (one einsum call instead of nine ufuncs).
+_EPS = np.zeros((3, 3, 3))
+_EPS[0, 1, 2] = _EPS[1, 2, 0] = _EPS[2, 0, 1] = 1.0
+_EPS[0, 2, 1] = _EPS[2, 1, 0] = _EPS[1, 0, 2] = -1.0
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Column-wise a × b of 3 × k arrays."""
+    return np.einsum("ijk,ja,ka->ia", _EPS, a, b)
+
+
 def _bracket(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Lie bracket of twists stacked along axis 0 (6 × …, rows [ω; v])."""
-    return np.concatenate(
-        [cross_columns(a[:3], b[:3]), cross_columns(a[:3], b[3:]) - cross_columns(b[:3], a[3:])]
-    )
+    """Column-wise Lie bracket of twists (6 × k, rows [ω; v])."""
+    return np.vstack([_cross(a[:3], b[:3]), _cross(a[:3], b[3:]) - _cross(b[:3], a[3:])])
 
 
 def jacobian_derivatives(J: np.ndarray, chain: np.ndarray) -> np.ndarray:
@@ -154,12 +162,13 @@ def jacobian_derivatives(J: np.ndarray, chain: np.ndarray) -> np.ndarray:
     per unit of qⱼ)."""
     n, k = J.shape[1], len(chain)
     X = J[:, chain]  # 6 × k, the joint twists at r = Ep
-    A = np.repeat(X[:, :, None], k, axis=2)  # ξ_a in [:, a, b]
-    B = np.repeat(X[:, None, :], k, axis=1)  # ξ_b in [:, a, b]
-    dX = _bracket(A, B) * np.tri(k, k, -1).T  # [ξ_a, ξ_b] for a < b
-    dX[3:] += cross_columns(B[:3], np.repeat(X[3:, :, None], k, axis=2))  # ω_b × v_a
+    Cww = np.einsum("ijk,ja,kb->aib", _EPS, X[:3], X[:3])  # [a, :, b] = ω_a × ω_b
+    Cwv = np.einsum("ijk,ja,kb->aib", _EPS, X[:3], X[3:])  # [a, :, b] = ω_a × v_b
+    CwvT = np.transpose(Cwv, (2, 1, 0))  # [a, :, b] = ω_b × v_a
+    upper = np.tri(k, k, -1).T[:, None, :]  # a before b
     out = np.zeros((n, 6, n))
-    out[np.ix_(chain, np.arange(6), chain)] = np.transpose(dX, (1, 0, 2))
+    block = np.concatenate([Cww * upper, (Cwv - CwvT) * upper + CwvT], axis=1)
+    out[np.ix_(chain, np.arange(6), chain)] = block
     return out
 
 
@@ -170,16 +179,15 @@ def jacobian_second_derivative(J: np.ndarray, chain: np.ndarray, v: np.ndarray) 
     p̈ = J̇_v v. Units: those of J per (rad/s)² (v in rad/s or m/s)."""
     X = J[:, chain]
     vc = np.asarray(v, float)[chain]
-    k = len(chain)
-    V = np.cumsum(X * vc, axis=1) - X * vc  # exclusive: Σ_{a<b} v_a ξ_a
+    Xv = X * vc
+    V = np.cumsum(Xv, axis=1) - Xv  # exclusive: Σ_{a<b} v_a ξ_a
     dX = _bracket(V, X)
-    dV = np.cumsum(dX * vc, axis=1) - dX * vc
-    ddX = _bracket(dV, X) + _bracket(V, dX)
+    dXv = dX * vc
+    ddX = _bracket(np.cumsum(dXv, axis=1) - dXv, X) + _bracket(V, dX)
     pd = X[3:] @ vc
-    dXv = dX[3:] + cross_columns(X[:3], np.repeat(pd[:, None], k, axis=1))  # J̇_v columns
-    pdd = dXv @ vc
-    ddX[3:] += 2 * cross_columns(dX[:3], np.repeat(pd[:, None], k, axis=1))
-    ddX[3:] += cross_columns(X[:3], np.repeat(pdd[:, None], k, axis=1))
+    wx = np.einsum("ijk,ja->ika", _EPS, X[:3])  # [:, :, a]: ω_a × (·)
+    pdd = dX[3:] @ vc + np.einsum("ika,k,a->i", wx, pd, vc)  # J̇_v v
+    ddX[3:] += 2 * np.einsum("ijk,ja,k->ia", _EPS, dX[:3], pd) + np.einsum("ika,k->ia", wx, pdd)
     out = np.zeros((6, J.shape[1]))
     out[:, chain] = ddX
     return out
