@@ -67,9 +67,9 @@ def rotational_block(
     Jp = (Vt[:r].T / Sv) @ Uv.T
     G = (Uv / Sv**2) @ Uv.T
     P = Vt[r:].T @ Vt[r:]
-    X = np.einsum("ab,jbc,cd->jad", Jp, dJv, P)
+    X = Jp @ dJv @ P
     dP = -X - np.transpose(X, (0, 2, 1))
-    dA = dJw @ P + np.einsum("ab,jbc->jac", Jw, dP)
+    dA = dJw @ P + Jw @ dP
     if J2 is None or v is None:
         return BlockDerivatives(Jw @ P, dA, None)
     J1, P1, Jw1 = (_along(v, d) for d in (dJv, dP, dJw))
@@ -107,8 +107,8 @@ def vector_derivatives(
     A, dA = blk.A, blk.dA
     g = A.T @ u
     sigma = float(np.linalg.norm(g))
-    dAtu = np.einsum("jmn,m->jn", dA, u)  # row j = A'_jᵀ u
-    Mu = np.einsum("jmn,n->jm", dA, g) + dAtu @ A.T  # row j = (A'_j Aᵀ + A A'_jᵀ) u
+    dAtu = u @ dA  # row j = A'_jᵀ u
+    Mu = dA @ g + dAtu @ A.T  # row j = (A'_j Aᵀ + A A'_jᵀ) u
     keep = [k for k in range(U.shape[1]) if k not in own]
     lam = 0.0 if degenerate else sigma**2
     Uo = U[:, keep]
