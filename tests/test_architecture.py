@@ -15,9 +15,10 @@ ALLOWED = {
     "errors": set(),
     "_json": set(),
     "opspace": {"errors"},
+    "kernels": {"errors"},
     "singularities": {"errors", "opspace"},
-    "laws": {"errors", "opspace", "singularities"},
-    "systems": {"errors", "opspace", "singularities", "laws"},
+    "laws": {"errors", "opspace", "singularities", "kernels"},
+    "systems": {"errors", "opspace", "singularities", "laws", "kernels"},
     "robots": {"errors", "singularities"},
     "scenarios": {"errors", "opspace", "singularities", "laws", "systems", "robots", "_json"},
     "viz": {"errors", "robots", "singularities"},
@@ -93,3 +94,19 @@ def test_allowed_graph_is_acyclic():
     for node in ALLOWED:
         visit(node, [])
     assert done == set(ALLOWED)
+
+
+#: What the compiled kernels may import besides ``errors`` (no Drake, no Python objects).
+KERNEL_IMPORTS = {"numpy", "numba", "llvmlite", "scipy", "glob", "os", "math", "__future__"}
+
+
+@pytest.mark.parametrize("path", sorted((PACKAGE / "kernels").glob("*.py")), ids=lambda p: p.name)
+def test_kernels_import_only_numerics(path):
+    tree = ast.parse(path.read_text(), filename=str(path))
+    roots = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            roots.add(node.module.split(".")[0])
+        elif isinstance(node, ast.Import):
+            roots.update(alias.name.split(".")[0] for alias in node.names)
+    assert roots - {"drake_singular"} <= KERNEL_IMPORTS, sorted(roots)

@@ -1,0 +1,203 @@
+"""The whole control tick of Chang & Khatib (1995) in compiled code (numba ``njit``).
+
+:func:`law` is :func:`drake_singular.laws.chang_khatib.singularity_torques` on arrays: pose
+error and velocity-saturated F*, the Type 1 / Type 2 strategy tasks and the fade of F*,
+the singular-frame reduction, the multilinear blend over the subsets of singularities
+with wᵢ > 0, the prioritized dynamically consistent hierarchy (or plain OSC outside
+every neighbourhood), gravity, the never-NaN fallback g − kd_null·A v and clipping.
+:func:`puma_tick` runs the analytic PUMA analysis first, from the same plant terms.
+
+Array layouts: :mod:`drake_singular.kernels.layout`. Torques in N·m (N for prismatic
+joints), generalized-velocity order; everything else SI, in W.
+"""
+
+import numpy as np
+from numba import njit
+
+from drake_singular.kernels.blend import blended_torques
+from drake_singular.kernels.layout import BLEND, KD_NULL, KD_ORI, KD_POS, SF_DIR, SF_EPS, SF_MEAS
+from drake_singular.kernels.linalg import mass_matrix_inverse
+from drake_singular.kernels.opspace import osc_torques
+from drake_singular.kernels.puma560 import elbow_targets, puma_analysis
+from drake_singular.kernels.targets import blend_weight, desired_task_acceleration, per_row
+from drake_singular.kernels.tasks import strategy_tasks
+
+
+@njit(cache=True, error_model="numpy")
+def law(
+    A,
+    b,
+    g,
+    J,
+    Jdotv,
+    R,
+    p,
+    v,
+    R_d,
+    p_d,
+    V_d,
+    A_d,
+    held,
+    sf,
+    grad,
+    djac,
+    t1,
+    cfg,
+    postures,
+    excluded,
+    limits,
+    out,
+):
+    """One tick of the strategy from the plant terms and the model's singularities.
+
+    Inputs: A (n×n), b = C v, g = −τ_g (n), J (6×n, [ω; v] of Ep in W), J̇v (6), the
+    pose (R, p) of Ep, v (n), the desired pose (R_d, p_d), twist V_d and acceleration
+    A_d, held (k×3), the singularities (sf, grad, djac), Type 1 targets t1 (k×4, row
+    [0, …] = none: rate control), gains ``cfg``, postures (k, ±1), excluded task rows,
+    |τ| limits (n). Writes ``out`` (layout.out_offsets) and returns whether the law's
+    torque was finite (else it is g − kd_null·A v; a non-finite entry of that is 0).
+    """
+    n, k = v.shape[0], sf.shape[0]
+    o_me = 3 * n + 6  # measures, then active, weights, directions (6k), held (3k)
+    o_ac, o_w, o_d, o_h = o_me + k, o_me + 2 * k, o_me + 3 * k, o_me + 9 * k
+    V = J @ v
+    e = np.empty(6)
+    Fstar = np.empty(6)
+    catchup = np.empty(6)
+    desired_task_acceleration(cfg, R_d, p_d, V_d, A_d, R, p, V, e, Fstar, catchup)
+    weights = np.empty(k)
+    for i in range(k):
+        s, eps = sf[i, SF_MEAS], sf[i, SF_EPS]
+        weights[i] = blend_weight(s, eps, cfg[BLEND])
+        out[o_me + i] = s
+        out[o_ac + i] = 1.0 if abs(s) < eps else 0.0
+        out[o_w + i] = weights[i]
+        out[o_d + 6 * i : o_d + 6 * i + 6] = sf[i, SF_DIR : SF_DIR + 6]
+    st_J = np.zeros((k, 3, n))
+    st_x = np.zeros((k, 3))
+    st_m = np.zeros(k, np.int64)
+    new_held = np.zeros((k, 3))
+    fade = np.zeros(6)
+    Kd = per_row(cfg[KD_ORI], cfg[KD_POS])
+    strategy_tasks(
+        sf,
+        grad,
+        djac,
+        t1,
+        weights,
+        v,
+        V,
+        V_d,
+        A_d,
+        Fstar,
+        Kd,
+        held,
+        cfg,
+        postures,
+        st_J,
+        st_x,
+        st_m,
+        new_held,
+        fade,
+    )
+    for i in range(k):
+        out[o_h + 3 * i : o_h + 3 * i + 3] = new_held[i]
+    Fstar = Fstar + fade
+    tau = np.empty(n)
+    any_cand = False
+    for i in range(k):
+        any_cand = any_cand or weights[i] > 0.0
+    done = False
+    if not any_cand and excluded.shape[0] == 0 and n == 6:
+        done = osc_torques(A, b, J, Fstar, Jdotv, tau)
+    if not done:
+        Ainv = np.empty((n, n))  # one factorization for every subset
+        mass_matrix_inverse(A, Ainv)
+        blended_torques(
+            Ainv, b, J, Jdotv, Fstar, v, sf, weights, st_J, st_x, st_m, excluded, cfg[KD_NULL], tau
+        )
+    return finish(tau, g, A, v, cfg[KD_NULL], limits, e, out)
+
+
+@njit(cache=True, error_model="numpy")
+def finish(tau, g, A, v, kd_null, limits, e, out):
+    """τ + g, the never-NaN fallback g − kd_null·A v (non-finite entries of that → 0),
+    clipping to ±limits; writes τ, τ unclipped, clipped flags, task error, finite."""
+    n = v.shape[0]
+    finite = True
+    for i in range(n):
+        tau[i] += g[i]
+        finite = finite and np.isfinite(tau[i])
+    if not finite:
+        tau[:] = g - kd_null * (A @ v)
+        for i in range(n):
+            if not np.isfinite(tau[i]):
+                tau[i] = 0.0
+    for i in range(n):
+        out[n + i] = tau[i]
+        lim = limits[i]
+        out[2 * n + i] = 1.0 if abs(tau[i]) > lim else 0.0
+        out[i] = min(max(tau[i], -lim), lim)
+    out[3 * n : 3 * n + 6] = e
+    out[out.shape[0] - 1] = 1.0 if finite else 0.0
+    return finite
+
+
+@njit(cache=True, error_model="numpy")
+def puma_tick(
+    A,
+    b,
+    g,
+    J,
+    Jdotv,
+    R,
+    p,
+    q,
+    v,
+    R_d,
+    p_d,
+    V_d,
+    A_d,
+    held,
+    pc,
+    idx,
+    cfg,
+    postures,
+    excluded,
+    limits,
+    sf,
+    grad,
+    djac,
+    t1,
+    out,
+):
+    """:func:`law` with the analytic PUMA model: the analysis
+    (:func:`~drake_singular.kernels.puma560.puma_analysis`) from J and the pose of
+    this tick, the elbow's Type 1 target from the desired wrist-centre motion."""
+    puma_analysis(pc, idx, J, R, p, q, v, sf, grad, djac)
+    t1[:, :] = 0.0
+    elbow_targets(pc, p_d, V_d[3:6].copy(), A_d[3:6].copy(), t1[0])
+    return law(
+        A,
+        b,
+        g,
+        J,
+        Jdotv,
+        R,
+        p,
+        v,
+        R_d,
+        p_d,
+        V_d,
+        A_d,
+        held,
+        sf,
+        grad,
+        djac,
+        t1,
+        cfg,
+        postures,
+        excluded,
+        limits,
+        out,
+    )

@@ -1,0 +1,163 @@
+"""Desired task motion and the Type 1 / Type 2 targets (numba ``njit``, float64 arrays).
+
+Mirrors ``pose_error``, ``desired_task_acceleration``, ``blend_weight``,
+``_type2_target`` and ``_type1_rate_targets`` of :mod:`drake_singular.laws.chang_khatib`, rule
+for rule. Vectors are in W; twists and accelerations are ``[ω; v]`` (rad/s, m/s) and
+``[α; a]`` (rad/s², m/s²).
+"""
+
+import math
+
+import numpy as np
+from numba import njit
+
+from drake_singular.kernels.layout import (
+    KD_ORI,
+    KD_POS,
+    KP_ORI,
+    KP_POS,
+    MAX_CATCHUP_ANG,
+    MAX_CATCHUP_LIN,
+    MAX_MEAS_RATE,
+)
+
+
+@njit(cache=True, error_model="numpy")
+def per_row(angular, linear):
+    """[a, a, a, l, l, l]: a gain per row of [ω; v]."""
+    return np.array((angular, angular, angular, linear, linear, linear))
+
+
+@njit(cache=True, error_model="numpy")
+def rotation_error(R_d, R, e):
+    """Rotation vector (axis·angle, rad, W) of R_d Rᵀ into e[0:3]: ½(vee of the skew
+    part) below 1e-6 rad, the axis from the symmetric part within 1e-4 rad of π."""
+    Re = R_d @ R.T
+    cos = min(max((Re[0, 0] + Re[1, 1] + Re[2, 2] - 1.0) / 2.0, -1.0), 1.0)
+    angle = math.acos(cos)
+    w = np.array((Re[2, 1] - Re[1, 2], Re[0, 2] - Re[2, 0], Re[1, 0] - Re[0, 1]))
+    if angle < 1e-6:
+        e[0:3] = 0.5 * w
+        return
+    if math.pi - angle < 1e-4:
+        B = 0.5 * (Re + np.eye(3))
+        k = 0
+        for i in range(1, 3):
+            if B[i, i] > B[k, k]:
+                k = i
+        axis = B[:, k] / math.sqrt(max(B[k, k], 1e-16))
+        if axis @ w < 0:
+            axis = -axis
+        e[0:3] = angle * axis / math.sqrt(axis @ axis)
+        return
+    e[0:3] = angle / (2.0 * math.sin(angle)) * w
+
+
+@njit(cache=True, error_model="numpy")
+def desired_task_acceleration(cfg, R_d, p_d, V_d, A_d, R, p, V, e, Fstar, catchup):
+    """e = [rotation vector; position error] (rad, m); catchup = sat(K_p/K_v e) (rad/s,
+    m/s, each 3-block bounded by max_catchup_*); F* = ẍ_d + K_v(ẋ_d + catchup − ẋ)
+    (rad/s², m/s²). Velocity saturation after Khatib 1987."""
+    rotation_error(R_d, R, e)
+    e[3:6] = p_d - p
+    Kp = per_row(cfg[KP_ORI], cfg[KP_POS])
+    Kd = per_row(cfg[KD_ORI], cfg[KD_POS])
+    catchup[:] = (Kp / Kd) * e
+    for blk in range(2):
+        vmax = cfg[MAX_CATCHUP_ANG] if blk == 0 else cfg[MAX_CATCHUP_LIN]
+        c = catchup[3 * blk : 3 * blk + 3]
+        nrm = math.sqrt(c @ c)
+        if nrm > vmax:
+            catchup[3 * blk : 3 * blk + 3] = c * (vmax / nrm)
+    Fstar[:] = A_d + Kd * (V_d + catchup - V)
+
+
+@njit(cache=True, error_model="numpy")
+def smoothstep(x):
+    """x²(3 − 2x) of x clipped to [0, 1] (C¹, 0 → 0, 1 → 1)."""
+    x = min(max(x, 0.0), 1.0)
+    return x * x * (3.0 - 2.0 * x)
+
+
+@njit(cache=True, error_model="numpy")
+def blend_weight(measure, epsilon, beta):
+    """wᵢ: 0 for |s| ≥ ε, 1 for |s| ≤ βε, C¹ smoothstep between (dimensionless)."""
+    x = (epsilon - abs(measure)) / ((1.0 - beta) * epsilon)
+    if x <= 0.0:
+        return 0.0
+    if x >= 1.0:
+        return 1.0
+    return x * x * (3.0 - 2.0 * x)
+
+
+@njit(cache=True, error_model="numpy")
+def type2_target(c, held, turn_axis, has_turn, demand, turn_speed, max_step, target, d_perp):
+    """Direction (unit, W) a Type 2 singular direction c should take into ``target``;
+    returns (alpha, has_d_perp) with alpha ∈ [0, 1] how much it turns and ``d_perp``
+    the unit part of the demand ⟂ c (paper §4.1).
+
+    Hold the held direction (c if none, |held| ≤ 0.5), sign-aligned with c; turn it
+    towards the reachable direction ⟂ the demand ``demand`` (rad/s or m/s) — about
+    ``turn_axis`` if given — gated by smoothsteps in |demand|/turn_speed − 1 and
+    |c·demand|/(0.1|demand|) − 1, moving at most ``max_step`` rad per tick (slerp).
+    """
+    base = held.copy() if math.sqrt(held @ held) > 0.5 else c.copy()
+    if base @ c < 0:
+        base = -base
+    target[:] = base
+    nd = math.sqrt(demand @ demand)
+    gate = smoothstep(nd / turn_speed - 1.0)
+    if gate == 0.0:
+        return 0.0, False
+    alpha = gate * smoothstep(abs(c @ demand) / (0.1 * nd) - 1.0)
+    if alpha == 0.0:
+        return 0.0, False
+    d = demand / nd
+    turn = np.empty(3)
+    if has_turn:
+        turn[0] = turn_axis[1] * d[2] - turn_axis[2] * d[1]
+        turn[1] = turn_axis[2] * d[0] - turn_axis[0] * d[2]
+        turn[2] = turn_axis[0] * d[1] - turn_axis[1] * d[0]
+    else:
+        turn[:] = base - (base @ d) * d
+    nt = math.sqrt(turn @ turn)
+    if nt < 1e-6:
+        return 0.0, False
+    dp = d - (d @ c) * c
+    ndp = math.sqrt(dp @ dp)
+    has_dp = ndp > 1e-9
+    if has_dp:
+        d_perp[:] = dp / ndp
+    turn /= nt
+    if turn @ base < 0:
+        turn = -turn
+    goal = (1.0 - alpha) * base + alpha * turn
+    goal /= math.sqrt(goal @ goal)
+    angle = math.acos(min(max(base @ goal, -1.0), 1.0))
+    if angle <= max_step:
+        target[:] = goal
+        return alpha, has_dp
+    ortho = goal - (base @ goal) * base
+    ortho /= math.sqrt(ortho @ ortho)
+    target[:] = math.cos(max_step) * base + math.sin(max_step) * ortho
+    return alpha, has_dp
+
+
+@njit(cache=True, error_model="numpy")
+def type1_rate_targets(axis, rotational, measure, grad_norm, reach, V_d, catchup, cfg, dt, t1):
+    """Rate control of a Type 1 measure without a task map (paper §4.2), on the + side,
+    into t1 = [1, s_d, ṡ_d, s̈_d]: demand = axis·(V_d + catchup) in the direction's
+    block; toward reach (reach·demand > 0) leave at max_measure_rate·|∇s|·min(|demand|/
+    0.05, 1); away, drive |s| to 0 in proportion; no demand: hold |s|."""
+    o = 0 if rotational else 3
+    demand = axis @ (V_d[o : o + 3] + catchup[o : o + 3])
+    m = abs(measure)
+    x = min(abs(demand) / 0.05, 1.0)
+    t1[0] = 1.0
+    if reach * demand > 0.0:
+        rate = cfg[MAX_MEAS_RATE] * grad_norm * x
+        t1[1], t1[2], t1[3] = m + rate * dt, rate, 0.0
+    elif reach * demand < 0.0:
+        t1[1], t1[2], t1[3] = (1.0 - x) * m, 0.0, 0.0
+    else:
+        t1[1], t1[2], t1[3] = m, 0.0, 0.0

@@ -1,0 +1,130 @@
+"""The strategy task of each singularity (numba ``njit``): Type 1 and Type 2 (paper §4).
+
+Mirrors the loop over singularities in ``strategy.singularity_torques``: a Type 1
+measure sᵢ becomes a task coordinate with a target (s_d, ṡ_d, s̈_d) from the model's
+task map or from rate control; a Type 2 direction is held or turned, and the
+along-direction part of F* is faded inside its neighbourhood.
+"""
+
+import math
+
+import numpy as np
+from numba import njit
+
+from drake_singular.kernels.blend import _axis
+from drake_singular.kernels.layout import (
+    DT,
+    KD_DIR,
+    KD_MEAS,
+    KP_DIR,
+    KP_MEAS,
+    MAX_MEAS_ACCEL,
+    MAX_MEAS_RATE,
+    MAX_TURN_RATE,
+    SF_BIAS,
+    SF_EPS,
+    SF_HASTURN,
+    SF_KIND,
+    SF_MEAS,
+    SF_REACH,
+    SF_TURN,
+    SF_TYPE,
+    TURN_ANG_SPEED,
+    TURN_LIN_SPEED,
+)
+from drake_singular.kernels.targets import type1_rate_targets, type2_target
+
+
+@njit(cache=True, error_model="numpy")
+def strategy_tasks(
+    sf,
+    grad,
+    djac,
+    t1,
+    weights,
+    v,
+    V,
+    V_d,
+    A_d,
+    Fstar,
+    Kd,
+    held,
+    cfg,
+    postures,
+    st_J,
+    st_x,
+    st_m,
+    new_held,
+    fade,
+):
+    """Each singularity's strategy task (Type 1: sᵢ as a coordinate, 1 row; Type 2: its
+    direction held or turned, 3 rows) into st_J/st_x/st_m, the held directions into
+    new_held and the Type 2 fade of F* into ``fade`` (strategy.singularity_torques)."""
+    k = sf.shape[0]
+    dt = cfg[DT]
+    for i in range(k):
+        c = _axis(sf, i)
+        rot = sf[i, SF_KIND] == 0.0
+        new_held[i] = 0.0
+        st_m[i] = 0
+        if weights[i] <= 0.0:
+            if sf[i, SF_TYPE] == 2.0:
+                new_held[i] = c
+            continue
+        s, eps = sf[i, SF_MEAS], sf[i, SF_EPS]
+        if sf[i, SF_TYPE] == 1.0:
+            gn = math.sqrt(grad[i] @ grad[i])
+            tgt = t1[i].copy()
+            if tgt[0] == 0.0:
+                catchup = (Fstar - A_d) / Kd + V - V_d
+                type1_rate_targets(c, rot, s, gn, sf[i, SF_REACH], V_d, catchup, cfg, dt, tgt)
+            leaving = tgt[2] > 0.0 and abs(s) < 0.1 * eps
+            if leaving or s == 0.0:
+                sign = postures[i]
+            else:
+                sign = 1.0 if s > 0 else -1.0
+            s_d, sd_d, sdd_d = sign * tgt[1], sign * tgt[2], sign * tgt[3]
+            rate_max = cfg[MAX_MEAS_RATE] * gn
+            sd_d = min(max(sd_d, -rate_max), rate_max)
+            acc_max = cfg[MAX_MEAS_ACCEL] * gn * min(1.0, abs(s_d) / (0.1 * eps))
+            sdd_d = min(max(sdd_d, -acc_max), acc_max)
+            if sd_d * s_d < 0.0:
+                sd_d *= min(1.0, abs(s_d) / (0.1 * eps))
+            s_dot = grad[i] @ v
+            st_J[i, 0] = grad[i]
+            st_x[i, 0] = sdd_d + cfg[KD_MEAS] * (sd_d - s_dot) + cfg[KP_MEAS] * (s_d - s)
+            st_x[i, 1] = sf[i, SF_BIAS]  # the row's J̇v, kept next to its ẍ
+            st_m[i] = 1
+            continue
+        o = 0 if rot else 3
+        turn_speed = cfg[TURN_ANG_SPEED] if rot else cfg[TURN_LIN_SPEED]
+        target = np.empty(3)
+        d_perp = np.zeros(3)
+        alpha, has_dp = type2_target(
+            c,
+            held[i],
+            sf[i, SF_TURN : SF_TURN + 3],
+            sf[i, SF_HASTURN] != 0.0,
+            V_d[o : o + 3].copy(),
+            turn_speed,
+            cfg[MAX_TURN_RATE] * dt,
+            target,
+            d_perp,
+        )
+        new_held[i] = target
+        err = target - (c @ target) * c
+        Jc = djac[i]
+        cdd = cfg[KP_DIR] * err - cfg[KD_DIR] * (Jc @ v)
+        for r in range(3):
+            st_J[i, r] = Jc[r]
+            st_x[i, r] = cdd[r]
+        st_m[i] = 3
+        damp = -Kd[o] * V[o : o + 3]
+        wk = weights[i] * alpha if rot else 0.0
+        for which in range(2):
+            amount = weights[i] if which == 0 else wk
+            if amount == 0.0 or (which == 1 and not has_dp):
+                continue
+            ax = c if which == 0 else d_perp
+            along = (Fstar[o : o + 3] - damp) @ ax
+            fade[o : o + 3] -= amount * along * ax
