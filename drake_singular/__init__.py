@@ -28,6 +28,7 @@ from drake_singular.errors import (  # noqa: E402
 )
 from drake_singular.laws.base import DesiredMotion, TickResult, TorqueLaw  # noqa: E402
 from drake_singular.laws.chang_khatib import ChangKhatibLaw, ControllerGains  # noqa: E402
+from drake_singular.laws.compiled import CompiledChangKhatibLaw  # noqa: E402
 from drake_singular.laws.osc import (  # noqa: E402
     AdaptiveDampedOscLaw,
     DampedOscLaw,
@@ -111,6 +112,7 @@ __all__ = [
     "DesiredMotion",
     "ControllerGains",
     "ChangKhatibLaw",
+    "CompiledChangKhatibLaw",
     "PinvOscLaw",
     "DampedOscLaw",
     "AdaptiveDampedOscLaw",

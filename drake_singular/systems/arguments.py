@@ -17,7 +17,7 @@ from pydrake.multibody.tree import Frame
 
 from drake_singular.errors import ConfigurationError
 from drake_singular.laws.base import LawSetup, TorqueLaw
-from drake_singular.laws.chang_khatib import ChangKhatibLaw
+from drake_singular.laws.compiled import CompiledChangKhatibLaw
 from drake_singular.laws.tracking import checked_gains
 from drake_singular.opspace import check_operational_point, check_plant
 from drake_singular.singularities import Puma560Singularities, SingularityModel, is_puma560
@@ -133,11 +133,13 @@ def check_effort_limits(effort_limits: object, plant: MultibodyPlant) -> np.ndar
 def build_law(
     law: LawArg, setup: LawSetup, *, gains: object, postures: object, effort_limits: object
 ) -> TorqueLaw:
-    """The controller's law: Chang–Khatib for None, a factory's product, or ``law``
+    """The controller's law: Chang–Khatib for None (compiled where it applies:
+    :meth:`CompiledChangKhatibLaw.from_setup`; ``law=ChangKhatibLaw.from_setup`` selects
+    the numpy law), a factory's product, or ``law``
     (then ``gains``, ``postures`` and ``effort_limits``, which configure a law the
     controller builds, must be None)."""
     if law is None:
-        return ChangKhatibLaw.from_setup(setup)
+        return CompiledChangKhatibLaw.from_setup(setup)
     if isinstance(law, TorqueLaw):
         if gains is not None or postures is not None or effort_limits is not None:
             raise ConfigurationError(

@@ -23,6 +23,7 @@ from drake_singular.systems.arguments import (
     controller_setup,
     effort_limits_of,
 )
+from drake_singular.systems.compiled_tick import CompiledTick
 from drake_singular.systems.ports import CONTROLLER_OUTPUTS, port_size
 from drake_singular.systems.trajectory import PoseTrajectorySource
 
@@ -130,7 +131,10 @@ class SingularityController(LeafSystem):
             (separate from the simulated plant).
         frame_E: the operational frame, a frame of ``plant``.
         law: the torque law: None for the Chang–Khatib law built from ``gains``,
-            ``postures`` and ``control_period``; a TorqueLaw; or a factory
+            ``postures`` and ``control_period`` — compiled
+            (:class:`~drake_singular.laws.compiled.CompiledChangKhatibLaw`) for the
+            analytic PUMA model, the numpy law otherwise; ``ChangKhatibLaw.from_setup``
+            for the readable numpy law (the oracle) everywhere; a TorqueLaw; or a factory
             ``LawSetup -> TorqueLaw`` called with the checked arguments.
         p_EoEp_E: the operational point Ep in E (m).
         singularities: a SingularityModel; None picks the analytic PUMA model when
@@ -202,6 +206,16 @@ class SingularityController(LeafSystem):
         # Discrete state: the held Type 2 directions (k×3, zeros = not yet held).
         self._held_index = self.DeclareDiscreteState(3 * k)
         self.DeclarePeriodicDiscreteUpdateEvent(control_period, 0.0, self._update_held)
+        B = plant.MakeActuationMatrix()
+        self._compiled: CompiledTick | None = None
+        if getattr(self._law, "compiled", False):
+            ports = (self._state_port, self._X_port, self._V_port, self._A_port)
+            shape = (plant, self._frame_E, self._p, self._nq, k)
+            self._compiled = CompiledTick(self, self._law, ports, self._held_index, shape)
+            self._tick = self._compiled.tick
+            deps = {self._tick.ticket()}
+            declare_controller_outputs(self, B, k, self._compiled.buffers, deps)
+            return
 
         # The singularity analysis depends on the state alone. Its own cache entry lets
         # the tick and the held-direction update share it: in a step Drake evaluates
@@ -227,7 +241,6 @@ class SingularityController(LeafSystem):
                 self._analysis.ticket(),
             },
         )
-        B = plant.MakeActuationMatrix()
         declare_controller_outputs(self, B, k, self.tick_result, {self._tick.ticket()})
 
     # -- public accessors ---------------------------------------------------------------
@@ -256,6 +269,8 @@ class SingularityController(LeafSystem):
 
     def tick_result(self, context: Any) -> TickResult:
         """The TickResult of the control tick at ``context`` (what the outputs report)."""
+        if self._compiled is not None:
+            return self._compiled.result(context)
         return self._tick.Eval(context).result
 
     # -- callbacks ---------------------------------------------------------------------
@@ -312,6 +327,10 @@ class SingularityController(LeafSystem):
     def _update_held(self, context: Any, discrete_state: Any) -> None:
         if not self._law.uses_held:
             return  # the law holds no direction: the held state stays zero, unused
+        if self._compiled is not None:  # the update reuses the tick
+            held = self._compiled.buffers(context).held
+            discrete_state.get_mutable_vector(self._held_index).SetFromVector(held.reshape(-1))
+            return
         held = None
         if self._tick.is_out_of_date(context):
             held = self._held_without_tick(context)

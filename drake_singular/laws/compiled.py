@@ -1,0 +1,177 @@
+"""The Chang–Khatib law compiled (numba kernels of :mod:`drake_singular.kernels`).
+
+:class:`CompiledChangKhatibLaw` is :class:`~drake_singular.laws.chang_khatib.ChangKhatibLaw`
+whose controller tick runs in compiled code on arrays: the analytic PUMA 560 analysis
+from J and X_WE (no further Drake calls), the Type 1/Type 2 targets, the singular-frame
+reduction, the blend over subsets, the prioritized hierarchy, OSC, clipping and the
+never-NaN fallback. The readable numpy law stays the oracle: ``compute`` (the TorqueLaw
+interface, on OpSpaceTerms and a singularity list) is the inherited numpy one; the
+controller calls :meth:`tick_into` on the plant terms. Tested against the oracle to 1e-9
+relative in τ (``tests/test_kernels_*.py``).
+
+Applies to the analytic PUMA model with every task row controlled and E on link6's body;
+elsewhere :meth:`CompiledChangKhatibLaw.from_setup` returns the numpy law (the numeric
+model's closed form is not compiled yet).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+from pydrake.multibody.tree import JacobianWrtVariable
+
+from drake_singular.kernels import layout as L
+from drake_singular.kernels.buffers import TickBuffers, pack_gains
+from drake_singular.kernels.chang_khatib import puma_tick as _puma_tick
+from drake_singular.kernels.inputs import check_inputs
+from drake_singular.laws.base import LawSetup
+from drake_singular.laws.chang_khatib import ChangKhatibLaw, ControllerGains
+from drake_singular.singularities.puma560 import PUMA560_JOINT_NAMES, Puma560Singularities
+
+__all__ = ["BAD_INPUT_PORT", "CompiledChangKhatibLaw", "puma_constants", "warm_up"]
+
+#: The compiled tick (a numba Dispatcher; typed here for the callers).
+puma_tick: Callable[..., bool] = _puma_tick
+
+#: The input port named by check_inputs' code (the numpy path's ValueError names it too).
+BAD_INPUT_PORT = {
+    1: "estimated_state",
+    2: "V_WE_desired",
+    3: "A_WE_desired",
+    4: "X_WE_desired",
+    5: "X_WE_desired",
+}
+
+
+class CompiledChangKhatibLaw(ChangKhatibLaw):
+    """ChangKhatibLaw with the compiled PUMA tick (:meth:`tick_into`).
+
+    Args: those of ChangKhatibLaw (``type1_targets`` is the PUMA's own, compiled), and
+        ``puma``: ``(pc, idx)`` from :func:`puma_constants`.
+    """
+
+    compiled = True
+
+    def __init__(self, *, puma: tuple[np.ndarray, np.ndarray], names: tuple, **kwargs: Any):
+        super().__init__(**kwargs)
+        cfg = self.config
+        self.cfg = pack_gains(cfg.gains, cfg.dt)
+        self.postures = np.array([float(cfg.postures.get(nm, 1.0)) for nm in names])
+        self.excluded = np.asarray(cfg.excluded_rows, dtype=np.int64).reshape(-1)
+        # writeable C-contiguous copies: the one specialization warm_up compiles
+        self.limits = np.array(self.effort_limits, dtype=float)
+        self.pc, self.idx = (np.array(a) for a in puma)
+        self.n, self.k = self.limits.shape[0], len(names)
+
+    @classmethod
+    def from_setup(cls, setup: LawSetup) -> ChangKhatibLaw:  # type: ignore[override]
+        """The compiled law where it applies (see the module docstring), else the numpy
+        ChangKhatibLaw of the same setup."""
+        model = setup.singularities
+        puma = None
+        if type(model) is Puma560Singularities and not setup.excluded_rows:
+            puma = puma_constants(model, setup.plant, setup.frame_E, setup.p_EoEp_E)
+        if puma is None:
+            return ChangKhatibLaw.from_setup(setup)
+        return cls(
+            puma=puma,
+            names=tuple(model.names),
+            effort_limits=setup.effort_limits,
+            gains=setup.gains,
+            postures=setup.postures,
+            control_period=setup.control_period,
+            excluded_rows=setup.excluded_rows,
+            type1_targets=model.type1_targets,
+        )
+
+    def new_buffers(self) -> TickBuffers:
+        """One Context's output buffers."""
+        return TickBuffers(self.n, self.k)
+
+    @staticmethod
+    def bad_input(x: Any, V_d: Any, A_d: Any, X_d: np.ndarray) -> str | None:
+        """The name of the first bad input port (non-finite, or X_d's rotation not
+        orthonormal to 1e-6), or None."""
+        return BAD_INPUT_PORT.get(int(check_inputs(x, V_d, A_d, X_d)))
+
+    def tick_into(self, buf: TickBuffers, terms: tuple, q: Any, v: Any, desired: tuple) -> None:
+        """One tick into ``buf`` from the plant terms ``(A, b, g, J, J̇v, R_WE, p_WE)`` of
+        Ep, the state (q, v) and ``desired`` = (R_d, p_d, V_d, A_d, held)."""
+        R_d, p_d, V_d, A_d, held = desired
+        buf.finite = puma_tick(
+            *terms, q, v, R_d, p_d, V_d, A_d, held, self.pc, self.idx, self.cfg,
+            self.postures, self.excluded, self.limits, buf.sf, buf.grad, buf.djac, buf.t1,
+            buf.out,
+        )  # fmt: skip
+        buf.fault = False
+
+    def hold_into(self, buf: TickBuffers, g: Any, A: Any, v: Any, held: np.ndarray) -> None:
+        """The ``on_invalid_input="hold"`` result (gravity plus joint damping) into buf."""
+        buf.copy_from(self.hold_result(g, A, v, held))
+
+
+def puma_constants(
+    model: Puma560Singularities, plant: Any, frame_E: Any, p_EoEp_E: Any
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """(pc, idx) of the analytic PUMA model for the operational point Ep of frame_E:
+    DH lengths, shoulder point, the wrist centre in E, εᵢ, and the signs of the joint
+    axes z1, z3, z4 in J_ω's columns; idx the joints' velocity indices. None if the
+    compiled analysis does not apply (E not on link6's body, q and v indexed apart, or a
+    joint axis not ±z of its link frame). One-off Drake queries, at construction only."""
+    link6 = plant.GetFrameByName("link6")
+    if frame_E.body().index() != link6.body().index():
+        return None
+    joints = [plant.GetJointByName(nm) for nm in PUMA560_JOINT_NAMES]
+    idx = np.array([j.velocity_start() for j in joints], dtype=np.int64)
+    if any(j.position_start() != j.velocity_start() for j in joints):
+        return None
+    ctx = plant.CreateDefaultContext()
+    W = plant.world_frame()
+    p = np.asarray(p_EoEp_E, dtype=float)
+    J = plant.CalcJacobianSpatialVelocity(ctx, JacobianWrtVariable.kV, frame_E, p, W, W)
+    pc = np.zeros(L.PC_SIZE)
+    pc[L.PC_A2], pc[L.PC_A3], pc[L.PC_D3] = model.a2, model.a3, model.d3
+    pc[L.PC_D4], pc[L.PC_L3] = model.d4, model.l3
+    pc[L.PC_O1 : L.PC_O1 + 3] = model.shoulder_point
+    X_E6 = plant.CalcRelativeTransform(ctx, frame_E, link6)
+    pc[L.PC_WC_E : L.PC_WC_E + 3] = X_E6.translation() - p
+    for i, name in enumerate(("elbow", "overhead", "wrist")):
+        pc[L.PC_EPS + i] = model.epsilons[name]
+    for i, (frame, joint) in enumerate((("link2", 1), ("link4", 3), ("link5", 4))):
+        R = plant.CalcRelativeTransform(ctx, W, plant.GetFrameByName(frame)).rotation()
+        c = float(R.matrix()[:, 2] @ J[:3, idx[joint]])
+        if abs(abs(c) - 1.0) > 1e-9:
+            return None
+        pc[L.PC_SIGN + i] = np.sign(c)
+    return pc, idx
+
+
+def warm_up() -> float:
+    """Compiles (or loads from numba's disk cache) the compiled tick by running it once
+    on a dummy state, with the array layouts the controller passes (Drake's); returns
+    the seconds it took. A fresh cache costs the JIT's full
+    compile; processes that start later (sweep workers) then load it from disk."""
+    import time
+
+    k, n = 3, 6
+    t0 = time.perf_counter()
+    rng = np.random.default_rng(0)
+    buf = TickBuffers(n, k)
+    pc = np.zeros(L.PC_SIZE)
+    pc[[L.PC_A2, L.PC_A3, L.PC_D3, L.PC_D4, L.PC_L3]] = (0.43, 0.02, 0.15, 0.43, 0.43)
+    pc[L.PC_EPS : L.PC_EPS + 3] = 0.1
+    pc[L.PC_SIGN : L.PC_SIGN + 3] = 1.0
+    # Drake's layouts (column-major matrices): the specialization the controller runs
+    J = np.asfortranarray(rng.standard_normal((6, n)))
+    A = np.asfortranarray(J.T @ J + np.eye(n))
+    R, p, z = np.eye(3, order="F"), np.ones(3), np.zeros(n)
+    terms = (A, z.copy(), z.copy(), J, np.zeros(6), R, p)
+    desired = (np.eye(3, order="F"), p.copy(), np.zeros(6), np.zeros(6), np.zeros((k, 3)))
+    cfg = pack_gains(ControllerGains(), 1e-3)
+    puma_tick(*terms, z + 0.3, z.copy(), *desired, pc, np.arange(n, dtype=np.int64), cfg,
+              np.ones(k), np.zeros(0, np.int64), np.full(n, 100.0), buf.sf, buf.grad,
+              buf.djac, buf.t1, buf.out)  # fmt: skip
+    check_inputs(np.zeros(2 * n), np.zeros(6), np.zeros(6), np.eye(4, order="F"))
+    return time.perf_counter() - t0
