@@ -298,16 +298,24 @@ def test_errors_and_timeouts_become_rows(tmp_path, tiny_cases):
     broken = dataclasses.replace(
         good, index=1, case_id="broken0000000000", controller="no_such_controller"
     )
+    # Long by construction: 3600 s simulated at 1 kHz is minutes of wall time even at
+    # 50× real time (the compiled tick runs the loop at a few × real time), so the 10 s
+    # timeout must cut it off.
     long = dataclasses.replace(
         good,
         index=2,
         case_id="long000000000000",
-        scenario=dataclasses.replace(good.scenario, duration=30.0),
+        scenario=dataclasses.replace(good.scenario, duration=3600.0),
     )
     out = tmp_path / "rows.jsonl"
+    # The workers load the compiled tick from numba's disk cache; fill it first (a cold
+    # cache would spend the JIT's compile inside the good case's 10 s).
+    from drake_singular.laws.compiled import warm_up
+
+    warm_up()
     t0 = time.perf_counter()
     s = run_sweep([good, broken, long], out, workers=2, timeout_s=10.0, quiet=True)
-    assert time.perf_counter() - t0 < 40.0  # the 30 s case (≥ 60 s of wall time) was cut off
+    assert time.perf_counter() - t0 < 40.0  # the 3600 s case was cut off
     rows = rows_by_id(out)
     assert len(rows) == 3 and (s.ran, s.errors) == (3, 2)
     assert rows[good.case_id]["error"] is None
