@@ -9,6 +9,7 @@ import time
 from collections.abc import Callable, Sequence
 from importlib import metadata
 
+from drake_singular.experiments.bench.jit import jit_warmup
 from drake_singular.experiments.bench.matrix import controller_kinds, run_matrix
 from drake_singular.experiments.bench.scaling import scaling
 from drake_singular.experiments.bench.tick import TICK_SCENARIO, tick_cost
@@ -47,6 +48,13 @@ def markdown(report: dict) -> str:
         lines += ["", _tick_paragraph(report["tick_cost"])]
     if report.get("scaling"):
         lines += _scaling_table(report["scaling"])
+    if report.get("jit_warmup_s") is not None:
+        lines += [
+            "",
+            f"JIT of the compiled tick: {report['jit_warmup_s']:.1f} s in a fresh process "
+            f"with an empty numba cache, {report['jit_cached_s']:.2f} s in the next one "
+            "(cached on disk).",
+        ]
     return "\n".join(lines) + "\n"
 
 
@@ -93,7 +101,8 @@ def _tick_paragraph(tc: dict) -> str:
     return (
         f"Cost of our controller on {tc['scenario']} ({tc['ticks_timed']} ticks "
         f"replayed): **{tc['controller_us_per_tick_median']:.0f} µs** per 1 kHz tick "
-        f"(median; p95 {tc['controller_us_per_tick_p95']:.0f} µs; median "
+        f"(median; p95 {tc['controller_us_per_tick_p95']:.0f} µs, p99 "
+        f"{tc['controller_us_per_tick_p99']:.0f} µs; median "
         f"{tc['controller_us_per_tick_median_outside']:.0f} µs outside the singular "
         f"neighbourhoods, {tc['controller_us_per_tick_median_inside_neighbourhood']:.0f} µs "
         f"on the {100 * tc['fraction_of_ticks_inside_neighbourhood']:.0f} % of ticks inside);"
@@ -101,7 +110,10 @@ def _tick_paragraph(tc: dict) -> str:
         f"realtime factor **{tc['realtime_factor']:.2f}** (C++ InverseDynamicsController "
         f"on the same plant and q(t): {tc['cpp_idc_realtime_factor']:.1f}); wall-time "
         f"ratio to it **{tc['wall_ratio_vs_cpp_idc']:.1f}** (median of "
-        f"{len(tc['pairs'])} alternated pairs). Targets: ratio ≤ 3, realtime ≥ 10."
+        f"{len(tc['pairs'])} alternated pairs; a bare Python OSC LeafSystem in the same "
+        f"pairs: {tc['python_floor_ratio_vs_cpp_idc']:.1f}). The numeric model on the "
+        f"same plant: {tc['numeric_6dof_us_per_tick_median']:.0f} µs per tick (median). "
+        f"Targets: ratio ≤ 3, realtime ≥ 10."
     )
 
 
@@ -121,8 +133,11 @@ def _scaling_table(sc: dict) -> list[str]:
 HEADLINE_KEYS = (
     "controller_us_per_tick_median",
     "controller_us_per_tick_p95",
+    "controller_us_per_tick_p99",
     "realtime_factor",
     "wall_ratio_vs_cpp_idc",
+    "python_floor_ratio_vs_cpp_idc",
+    "numeric_6dof_us_per_tick_median",
 )
 
 
@@ -168,6 +183,8 @@ def run_bench(
         report["tick_cost"] = tc
         report.update({key: tc[key] for key in HEADLINE_KEYS})
     report["scaling"] = scaling(ticks=200 if quick else 1000, progress=say)
+    say("JIT warm-up: a fresh process with an empty numba cache, then a cached one")
+    report.update(jit_warmup())
     report["bench_wall_time_s"] = time.perf_counter() - t_start
     report["load_average_1_5_15_min"] = list(_load_average())
     return report

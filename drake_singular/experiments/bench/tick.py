@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Sequence
+from typing import Any
 
 import numpy as np
 from pydrake.common.value import AbstractValue
@@ -15,10 +16,13 @@ from pydrake.systems.framework import DiagramBuilder, LeafSystem
 from pydrake.systems.primitives import LogVectorOutput, TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
+from drake_singular.experiments.bench.floor import floor_wall_time
 from drake_singular.robots import get_robot
 from drake_singular.scenarios import Scenario, load_scenario
 from drake_singular.scenarios.closed_loop import build_closed_loop
 from drake_singular.scenarios.run import ScenarioResult, run_scenario
+from drake_singular.singularities.numeric import GenericSingularities
+from drake_singular.systems.controller import SingularityController
 from drake_singular.systems.ports import INPUT_NAMES
 
 TICK_SCENARIO = "elbow_wrist_exit"
@@ -126,25 +130,31 @@ def tick_cost(
       same plant following the logged q(t) — a cubic shape-preserving
       PiecewisePolynomial fed as ``desired_state`` = [q; q̇] — under Drake's C++
       InverseDynamicsController); the median of the pairwise wall-time ratios.
+    - ``python_floor_ratio_vs_cpp_idc``: the same for the bare Python OSC LeafSystem of
+      :mod:`.floor` following the scenario's pose trajectory, timed within each pair.
+    - ``numeric_6dof_us_per_tick_median``: :func:`time_actuation` of the controller with
+      the numeric (SVD) model on the same plant and states (PUMA: its six rows).
 
     ``first_run`` (a ScenarioResult of ours on ``scenario``) is used as the first pair's
     closed-loop run. Returns the figures and the runs' raw numbers.
     """
     sc = load_scenario(scenario)
+    loop = build_closed_loop(sc)
     runs = [first_run] if first_run is not None else []
-    ours_wall, idc_wall = [], []
+    ours_wall, idc_wall, floor_wall = [], [], []
     for i in range(pairs):
         if i >= len(runs):
             runs.append(run_scenario(sc))
         r = runs[i]
         ours_wall.append(r.metrics["wall_time_s"])
         idc_wall.append(_idc_wall_time(sc, r.log["q"], r.log["t"]))
+        floor_wall.append(floor_wall_time(sc, loop.q0, loop.trajectory))
         if progress is not None:
             progress(
-                f"pair {i + 1}/{pairs}: ours {ours_wall[-1]:.2f} s, C++ IDC {idc_wall[-1]:.3f} s"
+                f"pair {i + 1}/{pairs}: ours {ours_wall[-1]:.2f} s, C++ IDC "
+                f"{idc_wall[-1]:.3f} s, Python floor {floor_wall[-1]:.3f} s"
             )
     log = runs[0].log
-    loop = build_closed_loop(sc)
     states = [np.r_[q, v] for q, v in zip(log["q"], log["v"], strict=True)]
     desired = [_desired_inputs(loop.trajectory, t) for t in log["t"]]
     us = time_actuation(loop.controller, states, desired, min_ticks=min_ticks)
@@ -152,18 +162,40 @@ def tick_cost(
     # subsets); outside, plain OSC. The replay repeats the log, so does the mask.
     inside = np.resize(np.any(np.abs(log["measures"]) < log["epsilons"], axis=1), us.size)
     sim_time = float(log["t"][-1])
+    us_numeric = _numeric_ticks(loop, states, desired, min_ticks=max(min_ticks // 5, 500))
     return {
         "scenario": scenario,
         **_tick_figures(us, inside),
+        "numeric_6dof_us_per_tick_median": float(np.median(us_numeric)),
+        "numeric_6dof_us_per_tick_p95": float(np.percentile(us_numeric, 95)),
+        "python_floor_ratio_vs_cpp_idc": float(
+            np.median(np.array(floor_wall) / np.array(idc_wall))
+        ),
         "realtime_factor": float(np.median([sim_time / w for w in ours_wall])),
         "wall_ratio_vs_cpp_idc": float(np.median(np.array(ours_wall) / np.array(idc_wall))),
         "pairs": [
-            {"ours_wall_s": float(a), "cpp_idc_wall_s": float(b), "ratio": float(a / b)}
-            for a, b in zip(ours_wall, idc_wall, strict=True)
+            {
+                "ours_wall_s": float(a),
+                "cpp_idc_wall_s": float(b),
+                "python_floor_wall_s": float(c),
+                "ratio": float(a / b),
+            }
+            for a, b, c in zip(ours_wall, idc_wall, floor_wall, strict=True)
         ],
         "sim_time_s": sim_time,
         "cpp_idc_realtime_factor": float(np.median([sim_time / w for w in idc_wall])),
     }
+
+
+def _numeric_ticks(loop: Any, states: Sequence, desired: Sequence, *, min_ticks: int):
+    """µs per tick of the controller with the numeric (SVD) model on ``loop``'s plant."""
+    numeric = SingularityController(
+        loop.control_plant,
+        loop.frame,
+        singularities=GenericSingularities(loop.control_plant, loop.frame),
+        effort_limits=loop.effort_limits,
+    )
+    return time_actuation(numeric, states, desired, min_ticks=min_ticks)
 
 
 def _tick_figures(us: np.ndarray, inside: np.ndarray) -> dict:
@@ -171,6 +203,7 @@ def _tick_figures(us: np.ndarray, inside: np.ndarray) -> dict:
     return {
         "controller_us_per_tick_median": float(np.median(us)),
         "controller_us_per_tick_p95": float(np.percentile(us, 95)),
+        "controller_us_per_tick_p99": float(np.percentile(us, 99)),
         "controller_us_per_tick_percentiles": {
             str(p): float(np.percentile(us, p)) for p in (10, 50, 90, 95, 99)
         },
