@@ -7,12 +7,11 @@ The values below are copied from that file; the model must reproduce them exactl
 
 from __future__ import annotations
 
-import logging
-from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
 import pytest
+from _drake_log import drake_log_records
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 
@@ -60,24 +59,6 @@ INERTIALS = {
     "iiwa_link_7": (1.2, (0, 0, 0.02), (0.001, 0.001, 0.001)),
 }
 TOTAL_MASS = 30.61  # kg, sum of the source's link masses (iiwa_link_0 … iiwa_link_7)
-
-
-@contextmanager
-def drake_log_records(level=logging.WARNING):
-    """Collects what Drake logs (pydrake forwards its C++ log to the "drake" logger)."""
-    records = []
-
-    class _Collect(logging.Handler):
-        def emit(self, record):
-            records.append(record)
-
-    handler = _Collect(level)
-    logger = logging.getLogger("drake")
-    logger.addHandler(handler)
-    try:
-        yield records
-    finally:
-        logger.removeHandler(handler)
 
 
 def make_iiwa14() -> MultibodyPlant:

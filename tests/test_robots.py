@@ -7,11 +7,9 @@ Armstrong–Khatib–Burdick dynamics; 3R: the planar arm of the paper's Figs. 1
 
 from __future__ import annotations
 
-import logging
-from contextlib import contextmanager
-
 import numpy as np
 import pytest
+from _drake_log import drake_log_records
 from pydrake.multibody.parsing import PackageMap, Parser
 from pydrake.multibody.plant import MultibodyPlant
 
@@ -56,24 +54,6 @@ JM = (200e-6, 200e-6, 200e-6, 33e-6, 33e-6, 33e-6)  # kg·m², motor side
 GEAR = (-62.6111, 107.815, -53.7063, 76.0364, 71.923, 76.686)
 B_MOTOR = (1.48e-3, 0.817e-3, 1.38e-3, 71.2e-6, 82.6e-6, 36.7e-6)  # N·m·s/rad, motor side
 LINK3_IZZ_PUBLISHED = 0.0125  # kg·m², violates the triangle inequality (repaired)
-
-
-@contextmanager
-def drake_log_records(level=logging.WARNING):
-    """Collects what Drake logs (pydrake forwards its C++ log to the "drake" logger)."""
-    records = []
-
-    class _Collect(logging.Handler):
-        def emit(self, record):
-            records.append(record)
-
-    handler = _Collect(level)
-    logger = logging.getLogger("drake")
-    logger.addHandler(handler)
-    try:
-        yield records
-    finally:
-        logger.removeHandler(handler)
 
 
 def make_plant(add_robot, **kwargs):
