@@ -125,6 +125,8 @@ def run_command(args: argparse.Namespace) -> int:
     }
     for p in paths.values():
         p.parent.mkdir(parents=True, exist_ok=True)
+    if args.controller == "singularity" and scenario.robot == "puma560" and not args.quiet:
+        _prepare_compiled_tick()
     result = run_and_write(
         scenario,
         controller=args.controller,
@@ -137,6 +139,21 @@ def run_command(args: argparse.Namespace) -> int:
     written = [str(p) for k, p in paths.items() if not (k == "html" and args.no_replay)]
     print("wrote: " + ", ".join(written))
     return 0 if result.passed else 1
+
+
+def _prepare_compiled_tick() -> None:
+    """Compiles (first run) or loads (later runs) the compiled control tick, saying so: the
+    first compile takes about a minute, which would otherwise look like a hang."""
+    import sys
+
+    from drake_singular.laws.compiled import warm_up
+
+    print(
+        "preparing the compiled control tick (the first run compiles it once)...", file=sys.stderr
+    )
+    seconds = warm_up()
+    if seconds > 2.0:
+        print(f"compiled in {seconds:.0f} s; cached for later runs", file=sys.stderr)
 
 
 def run_and_write(
