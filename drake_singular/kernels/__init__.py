@@ -15,15 +15,3 @@
 The readable numpy law (:mod:`drake_singular.laws.chang_khatib`) is the oracle they are tested
 against (``tests/test_kernels*.py``).
 """
-
-import warnings
-
-from numba.core.errors import NumbaPerformanceWarning
-
-# The kernels take Drake's arrays as they come (column-major matrices, strided views), so
-# numba compiles one specialization and no copy is made per tick; numba then warns at compile
-# time that '@' is faster on contiguous arrays. That is the trade made on purpose: keep it out
-# of users' output (only for this package's kernels; numba names the module by its file path).
-warnings.filterwarnings(
-    "ignore", category=NumbaPerformanceWarning, module=r".*drake_singular[/\\.]kernels([/\\.]|$)"
-)

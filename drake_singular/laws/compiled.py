@@ -16,10 +16,12 @@ model's closed form is not compiled yet).
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Callable
 from typing import Any
 
 import numpy as np
+from numba.core.errors import NumbaPerformanceWarning
 from pydrake.multibody.tree import JacobianWrtVariable
 
 from drake_singular.kernels import layout as L
@@ -29,6 +31,14 @@ from drake_singular.kernels.inputs import check_inputs
 from drake_singular.laws.base import LawSetup
 from drake_singular.laws.chang_khatib import ChangKhatibLaw, ControllerGains
 from drake_singular.singularities.puma560 import PUMA560_JOINT_NAMES, Puma560Singularities
+
+# The kernels take Drake's arrays as they come (column-major matrices, strided views), so
+# numba compiles one specialization and no copy is made per tick; numba then warns at compile
+# time that '@' is faster on contiguous arrays. That is the trade made on purpose: keep it out
+# of users' output (only for this package's kernels; numba names the module by its file path).
+warnings.filterwarnings(
+    "ignore", category=NumbaPerformanceWarning, module=r".*drake_singular[/\\.]kernels([/\\.]|$)"
+)
 
 __all__ = ["BAD_INPUT_PORT", "CompiledChangKhatibLaw", "puma_constants", "warm_up"]
 
