@@ -20,10 +20,9 @@ import math
 
 import numpy as np
 import pytest
+from _compiled import desired, held_array, held_direction, vectors
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from pydrake.common.eigen_geometry import AngleAxis
-from pydrake.math import RigidTransform, RotationMatrix
 
 from drake_singular.experiments.stress import SNAP_SETS, ActuationProbe
 from drake_singular.singularities import Puma560Singularities
@@ -36,24 +35,6 @@ SETTINGS = dict(
 @pytest.fixture(scope="module")
 def probe():
     return ActuationProbe()
-
-
-def floats(lo, hi):
-    return st.floats(lo, hi, allow_nan=False, allow_infinity=False)
-
-
-def vectors(n, lo, hi):
-    return st.lists(floats(lo, hi), min_size=n, max_size=n).map(np.array)
-
-
-def held_direction():
-    """A unit 3-vector, or None (the singularity holds nothing yet)."""
-    unit = (
-        vectors(3, -1.0, 1.0)
-        .filter(lambda x: np.linalg.norm(x) > 1e-3)
-        .map(lambda x: x / np.linalg.norm(x))
-    )
-    return st.one_of(st.none(), unit)
 
 
 def snapped(probe, q_raw, names):
@@ -85,14 +66,8 @@ def test_actuation_is_finite_and_within_limits(
 ):
     q = snapped(probe, q_raw, names)
     X = probe.pose(q)
-    angle = float(np.linalg.norm(rotation)) * scale
-    R = (
-        RotationMatrix(AngleAxis(angle, rotation / np.linalg.norm(rotation)))
-        if angle > 0
-        else RotationMatrix()
-    )
-    X_d = RigidTransform(R @ X.rotation(), X.translation() + scale * offset)
-    H = np.array([np.zeros(3) if h is None else h for h in held])
+    X_d = desired(X, offset, rotation, scale)
+    H = held_array(held)
     tau = probe.actuation(q, scale * v, X_d, scale * V, scale * A, H)
     assert tau.shape == (6,)
     assert np.all(np.isfinite(tau)), tau
