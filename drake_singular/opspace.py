@@ -155,6 +155,8 @@ class OpSpaceTerms:
         Jdotv: bias spatial acceleration J̇v, ``[α; a]`` in W (6).
         X_WE: pose of frame E shifted to Ep (RigidTransform).
         V_WE: spatial velocity of Ep, ``[ω; v]`` in W (6).
+        q: generalized positions (rad) at which the terms were evaluated (None if the
+            caller did not give them; joint-space levels need them).
     """
 
     A: np.ndarray
@@ -164,6 +166,7 @@ class OpSpaceTerms:
     Jdotv: np.ndarray
     X_WE: Any
     V_WE: np.ndarray
+    q: np.ndarray | None = None
 
 
 def eval_opspace_terms(
@@ -191,7 +194,8 @@ def eval_opspace_terms(
 
         X_WE = X_WE @ RigidTransform(p)
     V_WE = J @ plant.GetVelocities(context)
-    return OpSpaceTerms(A=A, b=b, g=g, J=J, Jdotv=Jdotv, X_WE=X_WE, V_WE=V_WE)
+    q = np.array(plant.GetPositions(context))
+    return OpSpaceTerms(A=A, b=b, g=g, J=J, Jdotv=Jdotv, X_WE=X_WE, V_WE=V_WE, q=q)
 
 
 def psd_pinv(

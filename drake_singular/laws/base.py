@@ -36,11 +36,13 @@ class DesiredMotion(NamedTuple):
         X: pose (RigidTransform).
         V: spatial velocity ``[ω; v]`` (rad/s, m/s), 6.
         A: spatial acceleration ``[α; a]`` (rad/s², m/s²), 6.
+        q_nominal: the nominal posture (rad, n) of a law's posture level, or None.
     """
 
     X: Any
     V: np.ndarray
     A: np.ndarray
+    q_nominal: np.ndarray | None = None
 
 
 @dataclass
@@ -77,6 +79,8 @@ class LawSetup(NamedTuple):
         control_period: period of the held-direction update (s).
         task_rows: the controlled rows of ``[ω; v]``.
         effort_limits: |τ| limits (N·m) in generalized-velocity order, n.
+        joint_limits, velocity_limits, posture: the joint-space levels of the Chang–Khatib
+            law (:mod:`drake_singular.laws.joint_space`), resolved; None where off.
     """
 
     plant: Any
@@ -88,6 +92,9 @@ class LawSetup(NamedTuple):
     control_period: float
     task_rows: tuple[int, ...]
     effort_limits: np.ndarray
+    joint_limits: Any = None
+    velocity_limits: Any = None
+    posture: Any = None
 
     @property
     def excluded_rows(self) -> tuple[int, ...]:
@@ -193,11 +200,14 @@ class TorqueLaw(ABC):
     Attributes:
         uses_held: whether the law reads and updates the held Type 2 directions (the
             controller's periodic discrete update); False: they stay zero.
+        uses_nominal_posture: whether the law reads ``DesiredMotion.q_nominal`` (the
+            controller then declares a ``nominal_posture`` input port).
     """
 
     effort_limits: np.ndarray
     kd_null: float
     uses_held: bool = False
+    uses_nominal_posture: bool = False
 
     @abstractmethod
     def compute(

@@ -34,6 +34,16 @@ from drake_singular.laws.base import (
     TorqueLaw,
     finish_tick,
 )
+from drake_singular.laws.joint_space import (
+    JointLimits,
+    PostureTask,
+    VelocityLimits,
+    limit_task,
+    limit_weights,
+    measure_rate_scale,
+    posture_acceleration,
+    speed_scale,
+)
 from drake_singular.laws.targets import (
     blend_weight,
     signed_type1_target,
@@ -47,6 +57,7 @@ from drake_singular.laws.tracking import (
     per_row,
     pose_error,
     rotation_error,
+    velocity_command,
 )
 from drake_singular.opspace import (
     OpSpaceTerms,
@@ -90,12 +101,18 @@ class StrategyConfig:
         excluded_rows: task rows of ``[ω; v]`` that are not controlled (e.g. ωx, ωy, vz
             of a planar arm): deleted from the task like a singular direction, with no
             strategy of their own.
+        joint_limits: the top level's position limits (None: none).
+        velocity_limits: joint speed limits the commanded motion is scaled to (None: none).
+        posture: the lowest level's posture task (None: joint damping there).
     """
 
     gains: ControllerGains = field(default_factory=ControllerGains)
     postures: dict = field(default_factory=dict)
     dt: float = 1e-3
     excluded_rows: tuple = ()
+    joint_limits: JointLimits | None = None
+    velocity_limits: VelocityLimits | None = None
+    posture: PostureTask | None = None
 
 
 def singularity_torques(
@@ -109,6 +126,7 @@ def singularity_torques(
     config: StrategyConfig,
     type1_targets: Type1Targets,
     effort_limits: np.ndarray,
+    q_nominal: np.ndarray | None = None,
 ) -> TickResult:
     """One control tick of the strategy (see the module docstring).
 
@@ -122,16 +140,32 @@ def singularity_torques(
         config: gains and postures.
         type1_targets: callable(name, p_d, v_d, a_d, posture) -> (s_d, ṡ_d, s̈_d) or None.
         effort_limits: |τᵢ| limits (N·m), generalized-force order.
+        q_nominal: the posture level's nominal posture (rad); needed with
+            ``config.posture`` (and ``terms.q`` with any joint-space level).
     """
     gains = config.gains
-    desired = DesiredMotion(X_desired, V_desired, A_desired)
-    e, Fstar = desired_task_acceleration(terms, X_desired, V_desired, A_desired, gains)
+    e, catchup = velocity_command(terms, X_desired, gains)
     weights = np.array([blend_weight(s.measure, s.epsilon, gains.blend) for s in sings])
+    if config.velocity_limits is not None:
+        removed = [np.eye(6)[r] for r in config.excluded_rows]
+        fades = [1.0] * len(removed)
+        for s, w in zip(sings, weights, strict=True):
+            if w > 0.0:
+                removed.append(s.direction)
+                fades.append(float(w))
+        V_command = V_desired + catchup
+        scale = speed_scale(terms.J, V_command, removed, config.velocity_limits, fades)
+        if scale < 1.0:  # the task's speed, not its path: every commanded term alike
+            V_desired, A_desired, catchup = scale * V_desired, scale**2 * A_desired, scale * catchup
+    Kd = per_row(gains.kd_orientation, gains.kd_position)
+    Fstar = A_desired + Kd * (V_desired + catchup - terms.V_WE)
+    desired = DesiredMotion(X_desired, V_desired, A_desired)
     strategy_tasks, new_held, fade = _strategy_tasks(
         terms, v, sings, weights, Fstar, desired, held, config, type1_targets
     )
     Fstar = Fstar + fade
-    tau = _task_torques(terms, v, sings, weights, Fstar, strategy_tasks, config)
+    joint = JointLevels(terms.q, v, config, q_nominal)
+    tau = _task_torques(terms, v, sings, weights, Fstar, strategy_tasks, config, joint)
     return finish_tick(
         tau + terms.g,
         terms.g,
@@ -192,12 +226,17 @@ def _type1_target(
     the side of the posture, its rate and acceleration bounded (paper §4.2; see
     :func:`~drake_singular.laws.targets.signed_type1_target`)."""
     gains = config.gains
-    X_d, V_d, A_d = desired
+    X_d, V_d, A_d = desired.X, desired.V, desired.A
     tgt = type1_targets(s.name, X_d.translation(), V_d[3:], A_d[3:], 1.0)
     if tgt is None:
         catchup = (Fstar - A_d) / Kd + terms.V_WE - V_d
         tgt = type1_rate_targets(s, V_d, catchup, gains, config.dt)
-    return signed_type1_target(s, tgt, gains, config.postures)
+    s_d, sd_d, sdd_d = signed_type1_target(s, tgt, gains, config.postures)
+    if config.velocity_limits is not None:  # leaving at no more than the joints allow
+        k = measure_rate_scale(s.gradient, sd_d, config.velocity_limits)
+        if k < 1.0:
+            sd_d, sdd_d = k * sd_d, k * k * sdd_d
+    return s_d, sd_d, sdd_d
 
 
 def _type1_task(
@@ -275,12 +314,14 @@ def _task_torques(
     Fstar: np.ndarray,
     strategy_tasks: dict[int, list[Task]],
     config: StrategyConfig,
+    joint: JointLevels,
 ) -> np.ndarray:
     """The torque of the task hierarchy, gravity excluded: plain OSC outside every
-    neighbourhood, else the blend over the subsets of candidates."""
+    neighbourhood and limit buffer, else the blend over the subsets of candidates."""
     A, b, J, Jdotv = terms.A, terms.b, terms.J, terms.Jdotv
     candidates = [i for i in range(len(sings)) if weights[i] > 0.0]
-    if not candidates and not config.excluded_rows and J.shape[0] == v.shape[0]:
+    square = J.shape[0] == v.shape[0]
+    if not candidates and not joint.limit_joints and not config.excluded_rows and square:
         # Outside every neighbourhood with a square task: plain OSC. (The general path
         # below gives the same: its damping level has no null space left.)
         try:
@@ -288,7 +329,7 @@ def _task_torques(
         except np.linalg.LinAlgError:
             pass
     return _blended_torques(
-        A, b, J, Jdotv, Fstar, v, sings, weights, candidates, strategy_tasks, config
+        A, b, J, Jdotv, Fstar, v, sings, weights, candidates, strategy_tasks, config, joint
     )
 
 
@@ -304,37 +345,105 @@ def _blended_torques(
     candidates: list[int],
     strategy_tasks: dict[int, list[Task]],
     config: StrategyConfig,
+    joint: JointLevels,
 ) -> np.ndarray:
-    """Σ_S w_S Γ(S) over the subsets S of the candidate singularities (gravity excluded)."""
+    """Σ_L Σ_S w_L w_S Γ(L, S) over the subsets L of the joints in a limit buffer and S
+    of the candidate singularities (gravity excluded)."""
     n = v.shape[0]
-    damping = Task(np.eye(n), -config.gains.kd_null * v, np.zeros(n), rcond=1e-9)
-    excluded_dirs = [np.eye(6)[r] for r in config.excluded_rows]
-    excluded_kinds = [ROTATIONAL if r < 3 else TRANSLATIONAL for r in config.excluded_rows]
+    bottom = joint.bottom
     tau = np.zeros(n)
     Ainv = mass_matrix_inverse(A)  # one factorization for every subset
-    for r in range(len(candidates) + 1):
-        for S in itertools.combinations(candidates, r):
-            wS = 1.0
-            for i in candidates:
-                wS *= weights[i] if i in S else (1.0 - weights[i])
-            if wS < 1e-12:
-                continue
-            order = sorted(S, key=lambda i: (sings[i].type, i))
-            if S or config.excluded_rows:
-                U, E = singular_frame(
-                    excluded_dirs + [sings[i].direction for i in order],
-                    excluded_kinds + [sings[i].kind for i in order],
-                )
-            exact = not S and not config.excluded_rows
-            if exact:  # the singular frame is the identity: the full task as it is
-                tasks = [Task(J, Fstar, Jdotv, rcond=0.0)]
-            else:
-                tasks = [Task(E.T @ J, E.T @ Fstar, E.T @ Jdotv, rcond=1e-10)]
-            for i in order:
-                tasks.extend(strategy_tasks[i])
-            tasks.append(damping)
-            tau += wS * prioritized_torques(A, b, tasks, Ainv=Ainv)
+    for top, wL in joint.limit_subsets():
+        for r in range(len(candidates) + 1):
+            for S in itertools.combinations(candidates, r):
+                wS = wL
+                for i in candidates:
+                    wS *= weights[i] if i in S else (1.0 - weights[i])
+                if wS < 1e-12:
+                    continue
+                tasks = top + _subset_tasks(J, Jdotv, Fstar, sings, S, strategy_tasks, config)
+                # below a limit level the task may lose a direction: never the exact inverse
+                if top and tasks[len(top)].rcond == 0.0:
+                    tasks[len(top)] = Task(J, Fstar, Jdotv, rcond=1e-10)
+                tasks.append(bottom)
+                tau += wS * prioritized_torques(A, b, tasks, Ainv=Ainv)
     return tau
+
+
+def _subset_tasks(
+    J: np.ndarray,
+    Jdotv: np.ndarray,
+    Fstar: np.ndarray,
+    sings: Sequence[Singularity],
+    S: tuple[int, ...],
+    strategy_tasks: dict[int, list[Task]],
+    config: StrategyConfig,
+) -> list[Task]:
+    """The levels of subset S below the joint limits: the task without the rows of S (and
+    the uncontrolled rows), then each singularity's strategy, Type 1 first."""
+    order = sorted(S, key=lambda i: (sings[i].type, i))
+    if not S and not config.excluded_rows:  # the singular frame is the identity
+        tasks = [Task(J, Fstar, Jdotv, rcond=0.0)]
+    else:
+        rows = config.excluded_rows
+        U, E = singular_frame(
+            [np.eye(6)[r] for r in rows] + [sings[i].direction for i in order],
+            [ROTATIONAL if r < 3 else TRANSLATIONAL for r in rows] + [sings[i].kind for i in order],
+        )
+        tasks = [Task(E.T @ J, E.T @ Fstar, E.T @ Jdotv, rcond=1e-10)]
+    for i in order:
+        tasks.extend(strategy_tasks[i])
+    return tasks
+
+
+class JointLevels:
+    """The joint-space levels of one tick: the joints in a limit buffer with their weights
+    and limit tasks (the top), and the bottom level (posture, or joint damping)."""
+
+    def __init__(
+        self,
+        q: np.ndarray | None,
+        v: np.ndarray,
+        config: StrategyConfig,
+        q_nominal: np.ndarray | None,
+    ):
+        n = v.shape[0]
+        lim = config.joint_limits
+        self.limit_joints: list[int] = []
+        self.limit_weights = np.zeros(n)
+        if lim is not None:
+            assert q is not None, "joint limits need the positions (OpSpaceTerms.q)"
+            self.limit_weights = limit_weights(q, lim)
+            self.limit_joints = [i for i in range(n) if self.limit_weights[i] > 0.0]
+        self._q, self._v, self._limits = q, v, lim
+        if config.posture is not None and q_nominal is not None:
+            assert q is not None, "the posture level needs the positions (OpSpaceTerms.q)"
+            xdd = posture_acceleration(q, v, q_nominal, config.posture)
+        else:
+            xdd = -config.gains.kd_null * v
+        self.bottom = Task(np.eye(n), xdd, np.zeros(n), rcond=1e-9)
+
+    def limit_subsets(self) -> list[tuple[list[Task], float]]:
+        """(top levels, weight) of each subset L of the joints in a buffer: the limit task
+        of L (none for the empty subset) and Π_{i∈L} wᵢ Π_{j∉L} (1 − wⱼ)."""
+        joints, w = self.limit_joints, self.limit_weights
+        if not joints:
+            return [([], 1.0)]
+        out = []
+        for r in range(len(joints) + 1):
+            for L in itertools.combinations(joints, r):
+                wL = 1.0
+                for i in joints:
+                    wL *= w[i] if i in L else (1.0 - w[i])
+                if wL < 1e-12:
+                    continue
+                if not L:
+                    out.append(([], wL))
+                    continue
+                assert self._q is not None and self._limits is not None
+                JL, xdd = limit_task(self._q, self._v, L, self._limits)
+                out.append(([Task(JL, xdd, np.zeros(len(L)), rcond=0.0)], wL))
+        return out
 
 
 class ChangKhatibLaw(TorqueLaw):
@@ -349,6 +458,8 @@ class ChangKhatibLaw(TorqueLaw):
         excluded_rows: rows of ``[ω; v]`` not controlled.
         type1_targets: the model's Type 1 target map (SingularityModel.type1_targets);
             None: rate control for every Type 1 singularity.
+        joint_limits, velocity_limits, posture: the joint-space levels
+            (:mod:`drake_singular.laws.joint_space`); None: off.
     """
 
     uses_held = True
@@ -362,12 +473,18 @@ class ChangKhatibLaw(TorqueLaw):
         control_period: float = 1e-3,
         excluded_rows: Sequence[int] = (),
         type1_targets: Type1Targets | None = None,
+        joint_limits: JointLimits | None = None,
+        velocity_limits: VelocityLimits | None = None,
+        posture: PostureTask | None = None,
     ):
         self.config = StrategyConfig(
             gains=checked_gains(gains),
             postures=dict(postures or {}),
             dt=control_period,
             excluded_rows=tuple(excluded_rows),
+            joint_limits=joint_limits,
+            velocity_limits=velocity_limits,
+            posture=posture,
         )
         self.type1_targets: Type1Targets = type1_targets or _no_type1_targets
         self.effort_limits = np.asarray(effort_limits, dtype=float)
@@ -383,11 +500,19 @@ class ChangKhatibLaw(TorqueLaw):
             control_period=setup.control_period,
             excluded_rows=setup.excluded_rows,
             type1_targets=setup.singularities.type1_targets,
+            joint_limits=setup.joint_limits,
+            velocity_limits=setup.velocity_limits,
+            posture=setup.posture,
         )
 
     @property
     def gains(self) -> ControllerGains:
         return self.config.gains
+
+    @property
+    def uses_nominal_posture(self) -> bool:
+        """Whether the law has a posture level (reads DesiredMotion.q_nominal)."""
+        return self.config.posture is not None
 
     def compute(
         self,
@@ -397,18 +522,18 @@ class ChangKhatibLaw(TorqueLaw):
         desired: DesiredMotion,
         held: np.ndarray,
     ) -> TickResult:
-        X, V, A = desired
         return singularity_torques(
             terms,
             v,
             singularities,
-            X,
-            V,
-            A,
+            desired.X,
+            desired.V,
+            desired.A,
             held,
             self.config,
             self.type1_targets,
             self.effort_limits,
+            q_nominal=desired.q_nominal,
         )
 
     def held_without_torques(self, singularities: Sequence[Singularity]) -> np.ndarray | None:

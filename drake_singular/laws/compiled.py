@@ -28,6 +28,7 @@ from drake_singular.kernels import layout as L
 from drake_singular.kernels.buffers import TickBuffers, pack_gains
 from drake_singular.kernels.chang_khatib import puma_tick as _puma_tick
 from drake_singular.kernels.inputs import check_inputs
+from drake_singular.kernels.joint_space import needs_joint_levels as _needs_joint_levels
 from drake_singular.laws.base import LawSetup
 from drake_singular.laws.chang_khatib import ChangKhatibLaw, ControllerGains
 from drake_singular.singularities.puma560 import PUMA560_JOINT_NAMES, Puma560Singularities
@@ -44,6 +45,9 @@ __all__ = ["BAD_INPUT_PORT", "CompiledChangKhatibLaw", "puma_constants", "warm_u
 
 #: The compiled tick (a numba Dispatcher; typed here for the callers).
 puma_tick: Callable[..., bool] = _puma_tick
+
+#: The compiled joint-space check (a numba Dispatcher).
+needs_joint_levels: Callable[..., bool] = _needs_joint_levels
 
 #: The input port named by check_inputs' code (the numpy path's ValueError names it too).
 BAD_INPUT_PORT = {
@@ -74,6 +78,28 @@ class CompiledChangKhatibLaw(ChangKhatibLaw):
         self.limits = np.array(self.effort_limits, dtype=float)
         self.pc, self.idx = (np.array(a) for a in puma)
         self.n, self.k = self.limits.shape[0], len(names)
+        self._pack_joint_space()
+
+    def _pack_joint_space(self) -> None:
+        """The arrays of the joint-space check (:meth:`needs_oracle`)."""
+        cfg, n = self.config, self.n
+        lim, vel = cfg.joint_limits, cfg.velocity_limits
+        self.lo_edge = np.full(n, -np.inf) if lim is None else lim.lower + lim.buffer
+        self.hi_edge = np.full(n, np.inf) if lim is None else lim.upper - lim.buffer
+        g = cfg.gains
+        kp = np.repeat([g.kp_orientation, g.kp_position], 3)
+        kd = np.repeat([g.kd_orientation, g.kd_position], 3)
+        self.cat_gain = kp / kd
+        self.cat_max = np.array([g.max_catchup_angular, g.max_catchup_linear])
+        self.limit_fraction = (
+            np.zeros(0) if vel is None else np.array(vel.fraction * vel.limits, dtype=float)
+        )
+        self.speed_damping = 0.0 if vel is None else float(vel.damping)
+        # the Type 1 rate bound of the numpy law binds only if the velocity limits are
+        # below max_measure_rate (never with the PUMA's default 3 rad/s)
+        self.rate_binds = bool(
+            vel is not None and g.max_measure_rate > float(np.min(vel.fraction * vel.limits))
+        )
 
     @classmethod
     def from_setup(cls, setup: LawSetup) -> ChangKhatibLaw:  # type: ignore[override]
@@ -81,7 +107,8 @@ class CompiledChangKhatibLaw(ChangKhatibLaw):
         ChangKhatibLaw of the same setup."""
         model = setup.singularities
         puma = None
-        if type(model) is Puma560Singularities and not setup.excluded_rows:
+        # the posture level is not compiled (it only acts where the arm is redundant)
+        if type(model) is Puma560Singularities and not setup.excluded_rows and not setup.posture:
             puma = puma_constants(model, setup.plant, setup.frame_E, setup.p_EoEp_E)
         if puma is None:
             return ChangKhatibLaw.from_setup(setup)
@@ -94,6 +121,8 @@ class CompiledChangKhatibLaw(ChangKhatibLaw):
             control_period=setup.control_period,
             excluded_rows=setup.excluded_rows,
             type1_targets=model.type1_targets,
+            joint_limits=setup.joint_limits,
+            velocity_limits=setup.velocity_limits,
         )
 
     def new_buffers(self) -> TickBuffers:
@@ -116,6 +145,20 @@ class CompiledChangKhatibLaw(ChangKhatibLaw):
             buf.out,
         )  # fmt: skip
         buf.fault = False
+
+    def needs_oracle(self, buf: TickBuffers, q: Any, J: Any, V_d: Any) -> bool:
+        """Whether the tick in ``buf`` needs the joint-space levels the kernels do not
+        compute (a joint in its limit buffer, or a command to scale to the velocity
+        limits): then the controller runs the numpy law for this tick instead."""
+        if self.rate_binds and bool((buf.weights > 0.0).any()):
+            return True
+        return bool(
+            needs_joint_levels(
+                q, self.lo_edge, self.hi_edge, J, V_d, buf.task_error, self.cat_gain,
+                self.cat_max, buf.directions, buf.weights, self.limit_fraction,
+                self.speed_damping,
+            )
+        )  # fmt: skip
 
     def hold_into(self, buf: TickBuffers, g: Any, A: Any, v: Any, held: np.ndarray) -> None:
         """The ``on_invalid_input="hold"`` result (gravity plus joint damping) into buf."""
@@ -184,4 +227,7 @@ def warm_up() -> float:
               np.ones(k), np.zeros(0, np.int64), np.full(n, 100.0), buf.sf, buf.grad,
               buf.djac, buf.t1, buf.out)  # fmt: skip
     check_inputs(np.zeros(2 * n), np.zeros(6), np.zeros(6), np.eye(4, order="F"))
+    needs_joint_levels(z.copy(), np.full(n, -1.0), np.full(n, 1.0), J, np.zeros(6), np.zeros(6),
+                       np.ones(6), np.ones(2), buf.directions, buf.weights, np.full(n, 3.0),
+                       1e-3)  # fmt: skip
     return time.perf_counter() - t0

@@ -125,6 +125,27 @@ def per_row(angular: float, linear: float) -> np.ndarray:
     return np.array((angular, angular, angular, linear, linear, linear), dtype=float)
 
 
+def velocity_command(
+    terms: OpSpaceTerms, X_desired: Any, gains: ControllerGains
+) -> tuple[np.ndarray, np.ndarray]:
+    """(e, catch-up): the pose error ``[rotation vector; position]`` (rad, m) and the task
+    speed it asks for, ``sat(K_p/K_v e)`` (rad/s, m/s), each block's norm bounded by
+    ``max_catchup_*`` (velocity saturation, Khatib 1987)."""
+    e = pose_error(X_desired, terms.X_WE)
+    Kp = per_row(gains.kp_orientation, gains.kp_position)
+    Kd = per_row(gains.kd_orientation, gains.kd_position)
+    catchup = (Kp / Kd) * e
+    for blk, vmax in (
+        (slice(0, 3), gains.max_catchup_angular),
+        (slice(3, 6), gains.max_catchup_linear),
+    ):
+        c = catchup[blk]
+        nrm = math.sqrt(float(c @ c))  # = np.linalg.norm, without its overhead
+        if nrm > vmax:
+            catchup[blk] *= vmax / nrm
+    return e, catchup
+
+
 def desired_task_acceleration(
     terms: OpSpaceTerms,
     X_desired: Any,
@@ -138,16 +159,6 @@ def desired_task_acceleration(
     The error-driven part is velocity-saturated (Khatib 1987): a large error is caught
     up at a bounded task speed (``max_catchup_*``) instead of a burst.
     """
-    e = pose_error(X_desired, terms.X_WE)
-    Kp = per_row(gains.kp_orientation, gains.kp_position)
+    e, catchup = velocity_command(terms, X_desired, gains)
     Kd = per_row(gains.kd_orientation, gains.kd_position)
-    catchup = (Kp / Kd) * e
-    for blk, vmax in (
-        (slice(0, 3), gains.max_catchup_angular),
-        (slice(3, 6), gains.max_catchup_linear),
-    ):
-        c = catchup[blk]
-        nrm = math.sqrt(float(c @ c))  # = np.linalg.norm, without its overhead
-        if nrm > vmax:
-            catchup[blk] *= vmax / nrm
     return e, A_desired + Kd * (V_desired + catchup - terms.V_WE)

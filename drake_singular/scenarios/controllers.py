@@ -18,6 +18,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import Frame
 from pydrake.systems.framework import LeafSystem
 
+from drake_singular.laws.joint_space import JointLimits, PostureTask
 from drake_singular.robots import FULL_TASK_ROWS, get_robot
 from drake_singular.scenarios.schema import Scenario
 from drake_singular.systems.controller import SingularityController
@@ -55,8 +56,26 @@ def make_singularity_controller(
     """
     kwargs = _common_kwargs(control_plant, scenario, effort_limits)
     postures = get_robot(scenario.robot).postures(scenario.posture)
+    kwargs.update(joint_space_kwargs(control_plant, scenario))
     return SingularityController(
         control_plant, frame, postures=postures, **kwargs, **controller_kwargs
+    )
+
+
+def joint_space_kwargs(control_plant: MultibodyPlant, scenario: Scenario) -> dict:
+    """The controller's joint-space levels of a scenario: its limits, posture task and
+    nominal posture (:class:`~drake_singular.systems.controller.SingularityController`)."""
+    limits: Any = None
+    if scenario.joint_limits:
+        limits = "plant"
+        if scenario.joint_limit_buffer != Scenario.joint_limit_buffer:
+            limits = JointLimits.from_plant(control_plant, buffer=scenario.joint_limit_buffer)
+    posture = {"auto": "auto", "on": PostureTask(), "off": None}[scenario.posture_task]
+    return dict(
+        joint_limits=limits,
+        velocity_limits="plant" if scenario.velocity_limits else None,
+        posture=posture,
+        nominal_posture=list(scenario.nominal_posture) or None,
     )
 
 

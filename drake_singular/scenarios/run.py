@@ -16,9 +16,11 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.framework import Context, EventStatus
 
-from drake_singular.robots import elbow_posture_sign
+from drake_singular.laws.joint_space import VelocityLimits
+from drake_singular.robots import elbow_posture_sign, get_robot
 from drake_singular.scenarios.closed_loop import ClosedLoop, build_closed_loop
 from drake_singular.scenarios.schema import Scenario, load_scenario
 
@@ -107,8 +109,12 @@ def collect_log(loop: ClosedLoop, root: Context) -> dict:
     operational point's ``p_WE``/``R_WE`` and desired ``p_WE_desired``/``R_WE_desired``
     (m, rotation matrices, W); ``measures``, ``active`` (N×k), ``directions`` (N×k×6),
     ``task_error`` (N×6), ``clipped`` (N×n, 1 where clipped); ``measure_names``,
-    ``epsilons``, ``effort_limits``, and the strings ``robot``, ``scenario``,
-    ``controller``, ``posture``. Controller outputs are aligned to the state samples.
+    ``epsilons``, ``effort_limits``; ``position_lower``/``position_upper`` (rad) and
+    ``velocity_limits`` (rad/s) of the control plant (3 rad/s where it has none);
+    ``q_nominal`` (rad) and ``posture_null_error`` (N, rad: the part of q_nominal − q in
+    the null space of the task Jacobian; zeros for an arm without redundancy); and the
+    strings ``robot``, ``scenario``, ``controller``, ``posture``. Controller outputs are
+    aligned to the state samples.
     """
     cp, ctrl, scenario = loop.control_plant, loop.controller, loop.scenario
     logs = {k: lg.FindLog(root) for k, lg in loop.loggers.items()}
@@ -125,7 +131,13 @@ def collect_log(loop: ClosedLoop, root: Context) -> dict:
     B = cp.MakeActuationMatrix()
     p_WE, R_WE, p_d, R_d = _poses(loop, q, t)
     k = len(ctrl.singularity_names())
+    q_nominal = np.array(scenario.nominal_posture or (q[0] if len(q) else []), dtype=float)
     return {
+        "position_lower": np.asarray(cp.GetPositionLowerLimits(), dtype=float),
+        "position_upper": np.asarray(cp.GetPositionUpperLimits(), dtype=float),
+        "velocity_limits": VelocityLimits.from_plant(cp).limits,
+        "q_nominal": q_nominal,
+        "posture_null_error": _posture_null_error(loop, q, q_nominal),
         "t": t,
         "q": q,
         "v": v,
@@ -147,6 +159,25 @@ def collect_log(loop: ClosedLoop, root: Context) -> dict:
         "controller": np.array(loop.controller_kind),
         "posture": np.array(scenario.posture),
     }
+
+
+def _posture_null_error(loop: ClosedLoop, q: np.ndarray, q_nominal: np.ndarray) -> np.ndarray:
+    """‖(I − J⁺J)(q_nominal − q)‖ (rad) at each sample, J the controlled rows of the
+    operational point's Jacobian; zeros where the arm has no redundancy for its task."""
+    cp, frame = loop.control_plant, loop.frame
+    rows = list(get_robot(loop.scenario.robot).task_rows)
+    out = np.zeros(len(q))
+    if cp.num_velocities() <= len(rows) or cp.num_positions() != cp.num_velocities():
+        return out
+    ctx = cp.CreateDefaultContext()
+    W = cp.world_frame()
+    for i in range(len(q)):
+        cp.SetPositions(ctx, q[i])
+        J = cp.CalcJacobianSpatialVelocity(ctx, JacobianWrtVariable.kV, frame, np.zeros(3), W, W)
+        J = J[rows]
+        d = q_nominal - q[i]
+        out[i] = float(np.linalg.norm(d - np.linalg.pinv(J) @ (J @ d)))
+    return out
 
 
 def _poses(loop: ClosedLoop, q: np.ndarray, t: np.ndarray):
@@ -189,6 +220,10 @@ def compute_metrics(log: dict, scenario: Scenario | None = None) -> dict:
             r = e_p[i] - Q @ (Q.T @ e_p[i])
             orth[i] = np.linalg.norm(r)
     ratio = np.abs(tau) / lim
+    q = log["q"]
+    dist = np.minimum(q - log["position_lower"], log["position_upper"] - q)
+    finite_limits = np.isfinite(dist).any(axis=0)
+    null_err = np.asarray(log["posture_null_error"], float)
     steps = np.abs(np.diff(tau, axis=0))[1:] / lim if len(tau) > 2 else np.zeros((1, len(lim)))
     m = {
         "max_position_error_m": float(np.nanmax(np.linalg.norm(e_p, axis=1))),
@@ -200,6 +235,12 @@ def compute_metrics(log: dict, scenario: Scenario | None = None) -> dict:
         "max_torque_ratio": float(np.nanmax(ratio)),
         "max_torque_step_ratio": float(np.nanmax(steps)) if steps.size else 0.0,
         "saturated_fraction": float(np.mean(np.any(log["clipped"] > 0.5, axis=1))),
+        "min_limit_distance_rad": (
+            float(np.nanmin(dist[:, finite_limits])) if finite_limits.any() else float("inf")
+        ),
+        "max_joint_speed_ratio": float(np.nanmax(np.abs(v) / log["velocity_limits"])),
+        "max_posture_null_error_rad": float(np.nanmax(null_err)) if null_err.size else 0.0,
+        "final_posture_null_error_rad": float(null_err[-1]) if null_err.size else 0.0,
         "nan": not finite,
         "singularities_entered": [
             n for j, n in enumerate(names) if np.any(log["active"][:, j] > 0.5)
@@ -226,10 +267,16 @@ def check_criteria(metrics: dict, scenario: Scenario) -> tuple[bool, list]:
         "max_joint_speed_rad_s",
         "max_torque_ratio",
         "max_torque_step_ratio",
+        "max_joint_speed_ratio",
     ):
         bound = getattr(c, key)
         if bound is not None and not metrics[key] <= bound:
             failures.append(f"{key} = {metrics[key]:.4g} > {bound:.4g}")
+    bound = c.min_limit_distance_rad
+    if bound is not None and not metrics["min_limit_distance_rad"] >= bound:
+        failures.append(
+            f"min_limit_distance_rad = {metrics['min_limit_distance_rad']:.4g} < {bound:.4g}"
+        )
     if metrics["nan"]:
         failures.append("nan: the run produced non-finite values")
     if c.leave_all and metrics["final_active"]:

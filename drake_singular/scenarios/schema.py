@@ -81,6 +81,10 @@ class Criteria:
     max_joint_speed_rad_s: typing.Optional[float] = 3.0
     max_torque_ratio: typing.Optional[float] = 1.0
     max_torque_step_ratio: typing.Optional[float] = 0.05
+    # no joint closer than this to a finite position limit (rad; 0.5°)
+    min_limit_distance_rad: typing.Optional[float] = 0.008726646259971648
+    # max |q̇ᵢ| / velocity limitᵢ (the plant's, 3 rad/s where it has none)
+    max_joint_speed_ratio: typing.Optional[float] = 1.0
     leave_all: bool = False  # every singularity inactive at the end
     final_abs_measure: typing.Dict[str, float] = dataclasses.field(default_factory=dict)
     final_sign_matches_posture: typing.List[str] = dataclasses.field(default_factory=list)
@@ -106,6 +110,11 @@ class Scenario:
         friction, payload_kg, q_noise_rad, v_noise_rad_s, torque_limit_scale: model
             error and faults of the simulated plant only (the controller's model is
             the nominal one).
+        joint_limits: the controller holds joints off their position limits (buffer
+            ``joint_limit_buffer`` rad); velocity_limits: it scales the commanded task
+            speed to the joint velocity limits (the plant's, 3 rad/s where none).
+        posture_task: ``auto`` (a null-space posture level where the arm is redundant),
+            ``on`` or ``off``; nominal_posture: its target (rad; empty: the start posture).
         criteria: acceptance criteria.
     """
 
@@ -126,6 +135,11 @@ class Scenario:
     v_noise_rad_s: float = 0.0
     torque_limit_scale: float = 1.0
     seed: int = 0
+    joint_limits: bool = True
+    joint_limit_buffer: float = 0.08726646259971647
+    velocity_limits: bool = True
+    posture_task: str = "auto"
+    nominal_posture: typing.List[float] = dataclasses.field(default_factory=list)
     criteria: Criteria = dataclasses.field(default_factory=Criteria)
 
     def validate(self, where: str = "scenario") -> "Scenario":
@@ -167,6 +181,7 @@ class Scenario:
         if self.waypoints and self.duration < last:
             bad("duration", f"{self.duration} s is before the last waypoint ({last} s)")
         _check_faults_and_epsilons(bad, self, named)
+        _check_joint_space(bad, self, n)
         _check_criteria(bad, self.robot, named, self.criteria)
         try:
             self.gains.validate()
@@ -225,6 +240,19 @@ def _check_faults_and_epsilons(bad, scenario: Scenario, named: dict) -> None:
             )
         if not (math.isfinite(val) and val > 0):
             bad(f"epsilons.{key}", f"must be > 0, got {val}")
+
+
+def _check_joint_space(bad, scenario: Scenario, n: int) -> None:
+    buf = scenario.joint_limit_buffer
+    if not (math.isfinite(buf) and buf > 0):
+        bad("joint_limit_buffer", f"must be > 0 (rad), got {buf}")
+    if scenario.posture_task not in ("auto", "on", "off"):
+        bad("posture_task", f"must be auto, on or off, got {scenario.posture_task!r}")
+    q = scenario.nominal_posture
+    if q and len(q) != n:
+        bad("nominal_posture", f"{scenario.robot} has {n} joints, got {len(q)} values")
+    if not all(math.isfinite(x) for x in q):
+        bad("nominal_posture", f"values must be finite, got {q}")
 
 
 def _check_criteria(bad, robot: str, named: dict, c: Criteria) -> None:

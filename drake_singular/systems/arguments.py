@@ -18,6 +18,12 @@ from pydrake.multibody.tree import Frame
 from drake_singular.errors import ConfigurationError
 from drake_singular.laws.base import LawSetup, TorqueLaw
 from drake_singular.laws.compiled import CompiledChangKhatibLaw
+from drake_singular.laws.joint_space import (
+    DEFAULT_LIMIT_BUFFER,
+    JointLimits,
+    PostureTask,
+    VelocityLimits,
+)
 from drake_singular.laws.tracking import checked_gains
 from drake_singular.opspace import check_operational_point, check_plant
 from drake_singular.singularities import Puma560Singularities, SingularityModel, is_puma560
@@ -130,6 +136,104 @@ def check_effort_limits(effort_limits: object, plant: MultibodyPlant) -> np.ndar
     return lim
 
 
+#: The default of the joint-space arguments: the plant's limits; a posture level where
+#: the arm is redundant for its task.
+PLANT = "plant"
+AUTO = "auto"
+
+
+def resolve_joint_limits(joint_limits: object, plant: MultibodyPlant) -> JointLimits | None:
+    """``"plant"``: the plant's position limits with a 5° buffer (a quarter of the smallest
+    finite range if that is less; None if no joint has a finite limit, or q and v differ
+    in size); a JointLimits of n_q values; None or False: off."""
+    nq, nv = plant.num_positions(), plant.num_velocities()
+    if joint_limits is None or joint_limits is False:
+        return None
+    if isinstance(joint_limits, str) and joint_limits == PLANT:
+        lo = np.asarray(plant.GetPositionLowerLimits(), dtype=float)
+        hi = np.asarray(plant.GetPositionUpperLimits(), dtype=float)
+        span = hi - lo
+        finite = np.isfinite(span)
+        if nq != nv or not finite.any():
+            return None
+        buffer = min(DEFAULT_LIMIT_BUFFER, 0.25 * float(span[finite].min()))
+        if not buffer > 0:
+            raise ConfigurationError(
+                f"the plant has a joint with an empty position range ({lo}, {hi}): "
+                "pass joint_limits=None or a JointLimits"
+            )
+        return JointLimits(lo, hi, buffer=buffer)
+    if not isinstance(joint_limits, JointLimits):
+        raise ConfigurationError(
+            f"joint_limits must be 'plant', None or a JointLimits, got {joint_limits!r}"
+        )
+    if nq != nv:
+        raise ConfigurationError(
+            f"joint_limits need q and v of one size (the plant has {nq} positions, {nv} velocities)"
+        )
+    if joint_limits.size != nq:
+        raise ConfigurationError(
+            f"joint_limits must have {nq} values (the plant's positions), got {joint_limits.size}"
+        )
+    return joint_limits
+
+
+def resolve_velocity_limits(
+    velocity_limits: object, plant: MultibodyPlant
+) -> VelocityLimits | None:
+    """``"plant"``: the plant's velocity limits (3 rad/s where it declares none); a
+    VelocityLimits of n_v values; None or False: off."""
+    if velocity_limits is None or velocity_limits is False:
+        return None
+    if isinstance(velocity_limits, str) and velocity_limits == PLANT:
+        return VelocityLimits.from_plant(plant)
+    if not isinstance(velocity_limits, VelocityLimits):
+        raise ConfigurationError(
+            f"velocity_limits must be 'plant', None or a VelocityLimits, got {velocity_limits!r}"
+        )
+    nv = plant.num_velocities()
+    if velocity_limits.limits.shape != (nv,):
+        raise ConfigurationError(
+            f"velocity_limits must have {nv} values (the plant's velocities), "
+            f"got {velocity_limits.limits.shape[0]}"
+        )
+    return velocity_limits
+
+
+def resolve_posture(
+    posture: object, plant: MultibodyPlant, task_rows: tuple[int, ...]
+) -> PostureTask | None:
+    """``"auto"``: a PostureTask with default gains if the arm is redundant for its task
+    (more velocities than task rows), else None; a PostureTask; None or False: off."""
+    if posture is None or posture is False:
+        return None
+    if isinstance(posture, str) and posture == AUTO:
+        return PostureTask() if plant.num_velocities() > len(task_rows) else None
+    if not isinstance(posture, PostureTask):
+        raise ConfigurationError(f"posture must be 'auto', None or a PostureTask, got {posture!r}")
+    return posture
+
+
+def check_nominal_posture(nominal_posture: object, plant: MultibodyPlant) -> np.ndarray | None:
+    """``nominal_posture`` as n_q finite values (rad), or None (the start posture)."""
+    if nominal_posture is None:
+        return None
+    nq = plant.num_positions()
+    try:
+        q = np.array(nominal_posture, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise ConfigurationError(
+            f"nominal_posture must be {nq} numbers (rad), got {nominal_posture!r}"
+        ) from None
+    if q.shape != (nq,):
+        raise ConfigurationError(
+            f"nominal_posture must have {nq} values (rad), got {q.shape[0]}: {q}"
+        )
+    if not np.isfinite(q).all():
+        raise ConfigurationError(f"nominal_posture has non-finite values: {q}")
+    return q
+
+
 def build_law(
     law: LawArg, setup: LawSetup, *, gains: object, postures: object, effort_limits: object
 ) -> TorqueLaw:
@@ -173,9 +277,13 @@ def controller_setup(
     on_invalid_input: object,
     effort_limits: object,
     task_rows: Sequence[int] | None,
+    joint_limits: object = None,
+    velocity_limits: object = None,
+    posture: object = None,
 ) -> LawSetup:
     """Checks a controller's arguments, in the order of the signature's meaning (plant,
-    frame, mode, period, rows, model, gains, postures, limits), and resolves defaults."""
+    frame, mode, period, rows, model, gains, postures, limits, joint-space levels), and
+    resolves defaults."""
     plant = check_plant(plant)
     p = check_operational_point(plant, frame_E, p_EoEp_E)
     check_invalid_input_mode(on_invalid_input)
@@ -192,4 +300,7 @@ def controller_setup(
         control_period=period,
         task_rows=rows,
         effort_limits=check_effort_limits(effort_limits, plant),
+        joint_limits=resolve_joint_limits(joint_limits, plant),
+        velocity_limits=resolve_velocity_limits(velocity_limits, plant),
+        posture=resolve_posture(posture, plant, rows),
     )

@@ -17,7 +17,8 @@ from pydrake.common.value import AbstractValue
 from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.framework import ValueProducer
 
-from drake_singular.laws.base import TickResult
+from drake_singular.laws.base import DesiredMotion, TickResult
+from drake_singular.opspace import eval_opspace_terms
 
 _KV = JacobianWrtVariable.kV
 
@@ -144,6 +145,16 @@ class CompiledTick:
             g = -self._plant.CalcGravityGeneralizedForces(pc)
             law.hold_into(buf, g, self._plant.CalcMassMatrix(pc), x[nq:], held)
             return
-        terms = self.terms.Eval(context).result
+        terms_value = self.terms.Eval(context)
+        terms = terms_value.result
         desired = (_writeable(M[:3, :3]), _writeable(M[:3, 3]), V_d, A_d, held)
         law.tick_into(buf, terms, x[:nq], x[nq:], desired)
+        if law.needs_oracle(buf, x[:nq], terms[3], V_d):
+            # A joint-space level acts (a joint in its limit buffer, a command scaled to
+            # the velocity limits): this tick runs the numpy law, equal to the kernels
+            # to 1e-9 where both apply, so the hand-over between them is seamless.
+            pc, plant = terms_value.plant_context, self._plant
+            sings = self._system.singularity_model().analyze(plant, pc, x[nq:])
+            full = eval_opspace_terms(plant, pc, self._frame_E, self._p)
+            result = law.compute(full, x[nq:], sings, DesiredMotion(X_d, V_d, A_d), held)
+            buf.copy_from(result)

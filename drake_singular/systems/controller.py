@@ -20,6 +20,7 @@ from drake_singular.singularities import SingularityModel
 from drake_singular.systems.arguments import (
     LawArg,
     build_law,
+    check_nominal_posture,
     controller_setup,
     effort_limits_of,
 )
@@ -151,6 +152,21 @@ class SingularityController(LeafSystem):
         task_rows: the controlled rows of ``[ω; v]`` (default all six); e.g. ``(2, 3, 4)``
             (ωz, vx, vy) for an arm moving in the horizontal plane. The other rows are
             left free, like singular directions without a strategy.
+        joint_limits: the top level of the hierarchy, joints held off their position
+            limits: ``"plant"`` (default) the plant's limits with a 5° buffer; a
+            :class:`~drake_singular.laws.joint_space.JointLimits`; None: off.
+        velocity_limits: the commanded task speed is scaled so that no joint exceeds its
+            limit: ``"plant"`` (default) the plant's velocity limits, 3 rad/s where it
+            has none; a :class:`~drake_singular.laws.joint_space.VelocityLimits`; None: off.
+        posture: the lowest level, a joint-space posture: ``"auto"`` (default) on with
+            default gains where the arm is redundant for its task (more joints than task
+            rows); a :class:`~drake_singular.laws.joint_space.PostureTask`; None: off.
+            With it the controller has a ``nominal_posture`` input port (n_q, rad).
+        nominal_posture: the nominal posture (rad) when the ``nominal_posture`` port is
+            not connected; None: the posture at initialization (the estimated state's q
+            when the Simulator initializes; before that, the current q).
+
+    The joint-space levels are those of the Chang–Khatib law; the OSC baselines ignore them.
     """
 
     def __init__(
@@ -167,6 +183,10 @@ class SingularityController(LeafSystem):
         on_invalid_input: str = "raise",
         effort_limits: Sequence[float] | np.ndarray | None = None,
         task_rows: Sequence[int] | None = None,
+        joint_limits: Any = "plant",
+        velocity_limits: Any = "plant",
+        posture: Any = "auto",
+        nominal_posture: Sequence[float] | np.ndarray | None = None,
     ):
         super().__init__()
         setup = controller_setup(
@@ -180,7 +200,11 @@ class SingularityController(LeafSystem):
             on_invalid_input=on_invalid_input,
             effort_limits=effort_limits,
             task_rows=task_rows,
+            joint_limits=joint_limits,
+            velocity_limits=velocity_limits,
+            posture=posture,
         )
+        self._nominal = check_nominal_posture(nominal_posture, plant)
         self._law = build_law(
             law, setup, gains=gains, postures=postures, effort_limits=effort_limits
         )
@@ -206,6 +230,12 @@ class SingularityController(LeafSystem):
         # Discrete state: the held Type 2 directions (k×3, zeros = not yet held).
         self._held_index = self.DeclareDiscreteState(3 * k)
         self.DeclarePeriodicDiscreteUpdateEvent(control_period, 0.0, self._update_held)
+        self._nominal_port = None
+        if self._law.uses_nominal_posture:
+            self._nominal_port = self.DeclareVectorInputPort("nominal_posture", self._nq)
+            # [1 once set; q at initialization]: the default nominal posture
+            self._start_index = self.DeclareDiscreteState(self._nq + 1)
+            self.DeclareInitializationDiscreteUpdateEvent(self._record_start_posture)
         B = plant.MakeActuationMatrix()
         self._compiled: CompiledTick | None = None
         if getattr(self._law, "compiled", False):
@@ -239,9 +269,15 @@ class SingularityController(LeafSystem):
                 self._A_port.ticket(),
                 self.discrete_state_ticket(self._held_index),
                 self._analysis.ticket(),
-            },
+            }
+            | self._nominal_tickets(),
         )
         declare_controller_outputs(self, B, k, self.tick_result, {self._tick.ticket()})
+
+    def _nominal_tickets(self) -> set:
+        if self._nominal_port is None:
+            return set()
+        return {self._nominal_port.ticket(), self.discrete_state_ticket(self._start_index)}
 
     # -- public accessors ---------------------------------------------------------------
     def law(self) -> TorqueLaw:
@@ -315,8 +351,29 @@ class SingularityController(LeafSystem):
         # kinematics): evaluate the plant terms there rather than in a second Context.
         analysis = self._analysis.Eval(context)
         terms = eval_opspace_terms(plant, analysis.plant_context, self._frame_E, self._p)
-        desired = DesiredMotion(X_d, V_d, A_d)
+        q_nominal = self._nominal_posture(context, x) if self._nominal_port is not None else None
+        desired = DesiredMotion(X_d, V_d, A_d, q_nominal)
         holder.result = self._law.compute(terms, v, analysis.result, desired, held)
+
+    def _nominal_posture(self, context: Any, x: np.ndarray) -> np.ndarray:
+        """The posture level's target: the ``nominal_posture`` port if connected (checked
+        like the other inputs), else the constructor's, else the posture at initialization."""
+        assert self._nominal_port is not None
+        if self._nominal_port.HasValue(context):
+            q = np.asarray(self._nominal_port.Eval(context))
+            if not np.isfinite(q).all():
+                raise InputPortError(f"input port 'nominal_posture' has non-finite values: {q}")
+            return q
+        if self._nominal is not None:
+            return self._nominal
+        start = context.get_discrete_state(self._start_index).get_value()
+        return start[1:] if start[0] > 0.5 else x[: self._nq]
+
+    def _record_start_posture(self, context: Any, discrete_state: Any) -> None:
+        x = np.asarray(self._state_port.Eval(context))
+        q = x[: self._nq]
+        if np.isfinite(q).all():
+            discrete_state.get_mutable_vector(self._start_index).SetFromVector(np.r_[1.0, q])
 
     def _calc_analysis(self, context: Any, abstract_value: Any) -> None:
         holder = abstract_value.get_mutable_value()

@@ -1,0 +1,292 @@
+"""Joint-space levels of the Chang–Khatib hierarchy: position limits, velocity limits and
+a nominal posture, as plain functions on arrays (the numpy oracle).
+
+The hierarchy of :func:`~drake_singular.laws.chang_khatib.singularity_torques`, strictly
+dynamically consistent (each level acts through the null space of those above, J̄ =
+A⁻¹JᵀΛ), from the top:
+
+1. **Joint position limits** (:class:`JointLimits`): a joint closer than ``buffer`` to a
+   limit gets a joint task ``q̈ᵢ = k_p(q_edge − qᵢ) − k_d q̇ᵢ`` pulling it back to the
+   buffer's edge ``q_edge``. Its weight rises C¹ from 0 at the edge to 1 at half the buffer
+   (:func:`limit_weights`), and the torque is blended over the subsets of weighted joints
+   like the singularities' hand-over, so it never steps when a joint enters or leaves.
+2. The task (the reduced task and the singularity strategies).
+3. **Nominal posture** (:class:`PostureTask`): ``q̈ = k_d(sat(k_p/k_d (q_nom − q)) − q̇)`` in
+   what the levels above leave (joint damping when it is off).
+
+**Joint velocity limits** (:class:`VelocityLimits`) are not a level: the commanded task
+motion (feedforward twist, acceleration and the error's catch-up speed) is scaled by one
+factor so that the joint rates it implies stay below ``fraction`` of every limit
+(:func:`speed_scale`), which keeps the task's direction (no joint is clipped alone).
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from drake_singular.errors import ConfigurationError
+from drake_singular.laws.targets import blend_weight
+
+__all__ = [
+    "DEFAULT_LIMIT_BUFFER",
+    "DEFAULT_VELOCITY_LIMIT",
+    "JointLimits",
+    "PostureTask",
+    "VelocityLimits",
+    "limit_task",
+    "kept_rows_map",
+    "limit_weights",
+    "measure_rate_scale",
+    "posture_acceleration",
+    "speed_scale",
+]
+
+#: Default width of the joint position-limit buffer (rad): 5°.
+DEFAULT_LIMIT_BUFFER = math.radians(5.0)
+#: Joint speed bound (rad/s) where the plant declares none (the PUMA's file has none).
+DEFAULT_VELOCITY_LIMIT = 3.0
+#: Full weight of a limit task at this fraction of the buffer from the limit.
+LIMIT_BLEND = 0.5
+
+
+def _positive(owner: str, name: str, value: object) -> float:
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise ConfigurationError(f"{owner}.{name} must be a number > 0, got {value!r}")
+    x = float(value)
+    if not (math.isfinite(x) and x > 0):
+        raise ConfigurationError(f"{owner}.{name} must be finite and > 0, got {value!r}")
+    return x
+
+
+def _vector(owner: str, name: str, value: object, n: int | None = None) -> np.ndarray:
+    try:
+        a = np.array(value, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise ConfigurationError(f"{owner}.{name} must be numbers, got {value!r}") from None
+    if n is not None and a.shape != (n,):
+        raise ConfigurationError(f"{owner}.{name} must have {n} values, got {a.shape[0]}: {a}")
+    if np.isnan(a).any():
+        raise ConfigurationError(f"{owner}.{name} has NaN: {a}")
+    a.setflags(write=False)
+    return a
+
+
+@dataclass(frozen=True)
+class JointLimits:
+    """Joint position limits held at the top of the hierarchy.
+
+    Attributes:
+        lower, upper: limits (rad, or m for a prismatic joint) in generalized-position
+            order; ±inf where a joint has none.
+        buffer: width (rad) of the zone inside each limit where the limit task acts; it
+            must be less than half of every finite range.
+        kp, kd: gains of the limit task (1/s², 1/s), per unit joint inertia.
+    """
+
+    lower: Any
+    upper: Any
+    buffer: float = DEFAULT_LIMIT_BUFFER
+    kp: float = 400.0
+    kd: float = 40.0
+
+    def __post_init__(self) -> None:
+        lo = _vector("JointLimits", "lower", self.lower)
+        hi = _vector("JointLimits", "upper", self.upper, lo.shape[0])
+        object.__setattr__(self, "lower", lo)
+        object.__setattr__(self, "upper", hi)
+        for name in ("buffer", "kp", "kd"):
+            object.__setattr__(self, name, _positive("JointLimits", name, getattr(self, name)))
+        for i in range(lo.shape[0]):
+            lo_i, hi_i = float(lo[i]), float(hi[i])
+            if lo_i > hi_i:
+                raise ConfigurationError(
+                    f"JointLimits: joint {i} has lower {lo_i!r} > upper {hi_i!r}"
+                )
+            span = hi_i - lo_i
+            if math.isfinite(span) and not 2.0 * self.buffer < span:
+                raise ConfigurationError(
+                    f"JointLimits.buffer {self.buffer!r} rad must be less than half of joint "
+                    f"{i}'s range [{lo_i!r}, {hi_i!r}]"
+                )
+
+    @classmethod
+    def from_plant(cls, plant: Any, **kwargs: Any) -> JointLimits:
+        """The position limits declared in ``plant``'s model (``kwargs``: buffer, kp, kd)."""
+        return cls(
+            lower=np.asarray(plant.GetPositionLowerLimits(), dtype=float),
+            upper=np.asarray(plant.GetPositionUpperLimits(), dtype=float),
+            **kwargs,
+        )
+
+    @property
+    def size(self) -> int:
+        return int(self.lower.shape[0])
+
+    def distance(self, q: np.ndarray) -> np.ndarray:
+        """Distance (rad) of each joint to its nearer limit (inf where none)."""
+        return np.minimum(q - self.lower, self.upper - q)
+
+
+@dataclass(frozen=True)
+class VelocityLimits:
+    """Joint speed limits the commanded task motion is scaled to respect.
+
+    Attributes:
+        limits: |q̇ᵢ| limits (rad/s) in generalized-velocity order (inf: none).
+        fraction: the commanded joint rates are kept below this fraction of the limits,
+            leaving the rest to the tracking transients (0 < fraction ≤ 1).
+        damping: λ (m or rad) of the damped least-squares estimate of the joint rates a
+            command implies, ``q̇ = J_rᵀ(J_r J_rᵀ + λ²I)⁻¹ v_r``: bounds the estimate where
+            the kept rows are nearly singular.
+    """
+
+    limits: Any
+    fraction: float = 0.9
+    damping: float = 1e-3
+
+    def __post_init__(self) -> None:
+        lim = _vector("VelocityLimits", "limits", self.limits)
+        if not np.all(lim > 0):
+            raise ConfigurationError(f"VelocityLimits.limits must be > 0 (rad/s), got {lim}")
+        object.__setattr__(self, "limits", lim)
+        for name in ("fraction", "damping"):
+            value = _positive("VelocityLimits", name, getattr(self, name))
+            object.__setattr__(self, name, value)
+        if self.fraction > 1.0:
+            raise ConfigurationError(
+                f"VelocityLimits.fraction must be in (0, 1], got {self.fraction!r}"
+            )
+
+    @classmethod
+    def from_plant(
+        cls, plant: Any, *, default: float = DEFAULT_VELOCITY_LIMIT, **kwargs: Any
+    ) -> VelocityLimits:
+        """The plant's velocity limits (``GetVelocityUpperLimits``; the smaller of |lower|
+        and upper), ``default`` (rad/s) where it declares none."""
+        hi = np.asarray(plant.GetVelocityUpperLimits(), dtype=float)
+        lo = np.asarray(plant.GetVelocityLowerLimits(), dtype=float)
+        lim = np.minimum(np.abs(lo), np.abs(hi))
+        _positive("VelocityLimits", "default", default)
+        lim = np.where(np.isfinite(lim) & (lim > 0), lim, float(default))
+        return cls(limits=lim, **kwargs)
+
+
+@dataclass(frozen=True)
+class PostureTask:
+    """The lowest level: a joint-space posture, in what the task leaves.
+
+    Attributes:
+        kp, kd: gains (1/s², 1/s), per unit joint inertia.
+        max_speed: bound (rad/s) on the joint speed the posture error may ask for.
+    """
+
+    kp: float = 25.0
+    kd: float = 10.0
+    max_speed: float = 0.5
+
+    def __post_init__(self) -> None:
+        for name in ("kp", "kd", "max_speed"):
+            object.__setattr__(self, name, _positive("PostureTask", name, getattr(self, name)))
+
+
+def limit_weights(q: np.ndarray, limits: JointLimits) -> np.ndarray:
+    """Weight (0…1) of each joint's limit task: 0 outside the buffer, 1 within half of it,
+    C¹ between (the singularities' smoothstep on the distance to the nearer limit; a joint
+    at or beyond its limit weighs 1)."""
+    d = limits.distance(q)
+    w = np.zeros(q.shape[0])
+    for i in range(q.shape[0]):
+        if d[i] < limits.buffer:
+            w[i] = blend_weight(max(float(d[i]), 0.0), limits.buffer, LIMIT_BLEND)
+    return w
+
+
+def limit_task(
+    q: np.ndarray, v: np.ndarray, joints: Sequence[int], limits: JointLimits
+) -> tuple[np.ndarray, np.ndarray]:
+    """(J, q̈*) of the limit task of ``joints``: rows of the identity and
+    ``q̈ᵢ = k_p(q_edge − qᵢ) − k_d q̇ᵢ`` towards the buffer's edge of the nearer limit."""
+    n = q.shape[0]
+    J = np.zeros((len(joints), n))
+    xdd = np.zeros(len(joints))
+    for row, i in enumerate(joints):
+        J[row, i] = 1.0
+        near_lower = q[i] - limits.lower[i] <= limits.upper[i] - q[i]
+        edge = limits.lower[i] + limits.buffer if near_lower else limits.upper[i] - limits.buffer
+        xdd[row] = limits.kp * (edge - q[i]) - limits.kd * v[i]
+    return J, xdd
+
+
+def posture_acceleration(
+    q: np.ndarray, v: np.ndarray, q_nominal: np.ndarray, posture: PostureTask
+) -> np.ndarray:
+    """``q̈ = k_d(sat(k_p/k_d (q_nom − q)) − q̇)`` (rad/s²), the catch-up speed saturated at
+    ``max_speed`` (rad/s) as a vector, so its direction is kept."""
+    catchup = (posture.kp / posture.kd) * (q_nominal - q)
+    nrm = math.sqrt(float(catchup @ catchup))
+    if nrm > posture.max_speed:
+        catchup *= posture.max_speed / nrm
+    return posture.kd * (catchup - v)
+
+
+def kept_rows_map(directions: Sequence[np.ndarray], weights: Sequence[float]) -> np.ndarray:
+    """``I − Σ wᵢ rᵢrᵢᵀ`` (6×6), rᵢ the Gram–Schmidt orthonormalization of ``directions``
+    (unit 6-vectors ``[ω; v]``, in order; one within 1e-9 of the span of those before it
+    adds nothing): the projector onto their complement where every weight is 1, and
+    continuous in the weights, so a direction handed over fades out of the estimate."""
+    P = np.eye(6)
+    W = np.eye(6)
+    for d, w in zip(directions, weights, strict=True):
+        r = P @ d
+        nrm = math.sqrt(float(r @ r))
+        if nrm > 1e-9:
+            r = r / nrm
+            P = P - np.outer(r, r)
+            W = W - w * np.outer(r, r)
+    return W
+
+
+def speed_scale(
+    J: np.ndarray,
+    V_command: np.ndarray,
+    removed: Sequence[np.ndarray],
+    limits: VelocityLimits,
+    weights: Sequence[float] | None = None,
+) -> float:
+    """The factor s ∈ (0, 1] of the commanded task speed: 1 if the joint rates the command
+    ``V_command`` (``[ω; v]``, rad/s and m/s, in W) implies are within ``fraction`` of the
+    limits, else the largest s that keeps them there.
+
+    The rates are the damped least-squares solution ``q̇ = J_rᵀ(J_r J_rᵀ + λ²I)⁻¹ W V`` on
+    the rows the law keeps, ``J_r = W J`` (:func:`kept_rows_map`): ``removed`` are the
+    directions it does not realize by the task — the singular directions being handed
+    over, with their hand-over ``weights`` (default 1), and the uncontrolled rows —
+    whose motion the singularity strategies bound themselves.
+    """
+    w = [1.0] * len(removed) if weights is None else list(weights)
+    P = kept_rows_map(removed, w)
+    Jr = P @ J
+    M = Jr @ Jr.T + (limits.damping**2) * np.eye(6)
+    qdot = Jr.T @ np.linalg.solve(M, P @ V_command)
+    ratio = float(np.max(np.abs(qdot) / (limits.fraction * limits.limits)))
+    if not (ratio > 1.0):  # also for NaN: the command is not scaled by garbage
+        return 1.0
+    return 1.0 / ratio
+
+
+def measure_rate_scale(gradient: np.ndarray, rate: float, limits: VelocityLimits) -> float:
+    """The factor (≤ 1) of a Type 1 measure's desired rate ``rate`` (units of s per
+    second) so that the joint rates along its gradient, ``rate ∇s/|∇s|²``, stay within
+    ``fraction`` of the limits."""
+    g2 = float(gradient @ gradient)
+    if not g2 > 0.0:
+        return 1.0
+    qdot = abs(rate) * np.abs(gradient) / g2
+    ratio = float(np.max(qdot / (limits.fraction * limits.limits)))
+    return 1.0 / ratio if ratio > 1.0 else 1.0

@@ -1,0 +1,291 @@
+"""The joint-space levels of the hierarchy (laws/joint_space.py and the law's use of
+them): joint position limits at the top, the velocity-limit scaling of the command, the
+null-space posture at the bottom; their checks; the compiled tick's hand-over to the
+numpy law when one of them acts."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from _compiled import Pair
+from pydrake.math import RigidTransform, RollPitchYaw
+
+from drake_singular.errors import ConfigurationError, InputPortError
+from drake_singular.kernels.joint_space import command_speed_ratio
+from drake_singular.laws.chang_khatib import StrategyConfig, singularity_torques
+from drake_singular.laws.joint_space import (
+    DEFAULT_LIMIT_BUFFER,
+    JointLimits,
+    PostureTask,
+    VelocityLimits,
+    kept_rows_map,
+    limit_weights,
+    measure_rate_scale,
+    speed_scale,
+)
+from drake_singular.opspace import eval_opspace_terms
+from drake_singular.robots import get_robot
+from drake_singular.systems.controller import SingularityController, effort_limits_of
+
+DEG = math.pi / 180
+
+
+@pytest.fixture(scope="module")
+def iiwa():
+    spec = get_robot("iiwa14")
+    plant = spec.make_plant()
+    return plant, spec.operational_frame(plant)
+
+
+def _terms(plant, frame, q, v):
+    ctx = plant.CreateDefaultContext()
+    plant.SetPositions(ctx, q)
+    plant.SetVelocities(ctx, v)
+    return eval_opspace_terms(plant, ctx, frame), ctx
+
+
+# -- the configuration objects refuse bad values, naming them ---------------------------------
+
+
+def test_joint_limits_refuse_bad_values():
+    with pytest.raises(ValueError, match=r"joint 1 has lower 2\.0 > upper 1\.0"):
+        JointLimits([-1.0, 2.0], [1.0, 1.0])
+    with pytest.raises(ValueError, match="lower has NaN"):
+        JointLimits([float("nan"), 0.0], [1.0, 1.0])
+    with pytest.raises(ValueError, match="upper must have 2 values, got 3"):
+        JointLimits([-1.0, -1.0], [1.0, 1.0, 1.0])
+    for bad in (0.0, -0.1, float("nan"), "5"):
+        with pytest.raises(ValueError, match="JointLimits.buffer"):
+            JointLimits([-1.0], [1.0], buffer=bad)
+    with pytest.raises(ValueError, match="buffer 0.6 rad must be less than half of joint 0"):
+        JointLimits([-0.5], [0.5], buffer=0.6)
+    with pytest.raises(ValueError, match="JointLimits.kp"):
+        JointLimits([-1.0], [1.0], kp=0.0)
+    # a joint without limits is fine
+    assert JointLimits([-np.inf], [np.inf]).size == 1
+
+
+def test_velocity_limits_and_posture_refuse_bad_values(puma_plant):
+    with pytest.raises(ValueError, match="limits must be > 0"):
+        VelocityLimits([1.0, 0.0])
+    with pytest.raises(ValueError, match="limits has NaN"):
+        VelocityLimits([1.0, float("nan")])
+    with pytest.raises(ValueError, match="fraction must be in"):
+        VelocityLimits([1.0], fraction=1.5)
+    for name in ("kp", "kd", "max_speed"):
+        with pytest.raises(ValueError, match=f"PostureTask.{name}"):
+            PostureTask(**{name: -1.0})
+    # the PUMA's file declares no velocity limits: 3 rad/s
+    assert np.array_equal(VelocityLimits.from_plant(puma_plant).limits, np.full(6, 3.0))
+
+
+def test_controller_refuses_bad_joint_space_arguments(iiwa):
+    plant, frame = iiwa
+    with pytest.raises(ValueError, match=r"nominal_posture must have 7 values \(rad\), got 6"):
+        SingularityController(plant, frame, nominal_posture=np.zeros(6))
+    with pytest.raises(ValueError, match="nominal_posture has non-finite values"):
+        SingularityController(plant, frame, nominal_posture=[0, 0, float("nan"), 0, 0, 0, 0])
+    with pytest.raises(ValueError, match="joint_limits must have 7 values"):
+        SingularityController(plant, frame, joint_limits=JointLimits([-1.0], [1.0]))
+    with pytest.raises(ValueError, match="velocity_limits must have 7 values"):
+        SingularityController(plant, frame, velocity_limits=VelocityLimits([1.0]))
+    with pytest.raises(ValueError, match="joint_limits must be 'plant', None or a JointLimits"):
+        SingularityController(plant, frame, joint_limits="soft")
+    with pytest.raises(ValueError, match="posture must be 'auto', None or a PostureTask"):
+        SingularityController(plant, frame, posture=3)
+    assert issubclass(ConfigurationError, ValueError)
+
+
+def test_defaults_follow_the_plant(iiwa, puma_plant):
+    plant, frame = iiwa
+    c = SingularityController(plant, frame)
+    cfg = c.law().config
+    assert cfg.joint_limits.buffer == DEFAULT_LIMIT_BUFFER
+    assert np.array_equal(cfg.joint_limits.upper, plant.GetPositionUpperLimits())
+    assert np.allclose(cfg.velocity_limits.limits[3], 75 * DEG, atol=1e-5)  # q4: 75°/s
+    assert cfg.posture is not None  # redundant for the 6-D task
+    assert c.HasInputPort("nominal_posture")
+    puma = SingularityController(puma_plant, puma_plant.GetFrameByName("link6"))
+    assert puma.law().config.posture is None  # no null space outside singularities
+    assert not puma.HasInputPort("nominal_posture")
+    assert getattr(puma.law(), "compiled", False)  # limits on, still the compiled tick
+    off = SingularityController(plant, frame, joint_limits=None, velocity_limits=None, posture=None)
+    assert off.law().config.joint_limits is None and not off.HasInputPort("nominal_posture")
+
+
+# -- the pure functions -----------------------------------------------------------------------
+
+
+def test_limit_weights_are_c1_and_saturate():
+    lim = JointLimits([-1.0], [1.0], buffer=0.1)
+    d = np.linspace(-0.02, 0.15, 3401)  # distance to the lower limit
+    w = np.array([limit_weights(np.array([-1.0 + x]), lim)[0] for x in d])
+    assert np.all(w[d >= 0.1] == 0.0) and np.all(w[d <= 0.05] == 1.0)
+    slope = np.diff(w) / np.diff(d)
+    assert np.max(np.abs(np.diff(slope))) < 0.2  # C¹: no jump in the slope (max 30/rad)
+    assert np.max(np.abs(slope)) <= 1.5 / 0.05 + 1e-9  # smoothstep slope 1.5/width
+
+
+def test_kept_rows_map_fades_to_the_projector():
+    rng = np.random.default_rng(3)
+    dirs = [np.r_[rng.standard_normal(3), 0, 0, 0] for _ in range(2)]
+    dirs = [d / np.linalg.norm(d) for d in dirs]
+    P = kept_rows_map(dirs, [1.0, 1.0])
+    assert np.allclose(P @ P, P, atol=1e-12) and np.allclose(P @ dirs[0], 0, atol=1e-12)
+    assert np.allclose(kept_rows_map(dirs, [0.0, 0.0]), np.eye(6))
+    a, b = kept_rows_map(dirs, [0.5, 0.3]), kept_rows_map(dirs, [0.5 + 1e-7, 0.3])
+    assert np.max(np.abs(a - b)) < 1e-6  # continuous in the weights
+
+
+def test_speed_scale_keeps_the_joint_rates_within_the_limits(puma):
+    rng = np.random.default_rng(7)
+    lim = VelocityLimits(np.full(6, 3.0), fraction=0.9, damping=1e-3)
+    scaled = 0
+    for _ in range(200):
+        q = rng.uniform(-2, 2, 6)
+        J = puma.J(q)
+        V = rng.standard_normal(6) * rng.uniform(0.1, 5.0)
+        s = speed_scale(J, V, [], lim)
+        qdot = J.T @ np.linalg.solve(J @ J.T + 1e-6 * np.eye(6), s * V)
+        assert np.max(np.abs(qdot)) <= 0.9 * 3.0 * (1 + 1e-9)  # rad/s
+        if s < 1.0:
+            scaled += 1
+            assert np.max(np.abs(qdot)) == pytest.approx(2.7, rel=1e-9)  # the largest s
+        # the compiled check computes the same ratio
+        r = command_speed_ratio(np.asfortranarray(J), V, np.zeros((0, 6)), np.zeros(0),
+                                np.full(6, 2.7), 1e-3)  # fmt: skip
+        assert (1.0 if r <= 1.0 else 1.0 / r) == pytest.approx(s, rel=1e-10)
+    assert scaled > 20
+
+
+def test_measure_rate_scale():
+    lim = VelocityLimits(np.array([1.0, 2.0]), fraction=1.0)
+    grad = np.array([0.5, 0.0])
+    # rate 1 along this gradient asks q̇₀ = 1·0.5/0.25 = 2 rad/s: halved
+    assert measure_rate_scale(grad, 1.0, lim) == pytest.approx(0.5)
+    assert measure_rate_scale(grad, 0.1, lim) == 1.0
+    assert measure_rate_scale(np.zeros(2), 5.0, lim) == 1.0
+
+
+# -- the levels in the law --------------------------------------------------------------------
+
+
+def _law_tick(plant, frame, q, v, config, *, X_d=None, V_d=None, q_nominal=None):
+    terms, _ = _terms(plant, frame, q, v)
+    X_d = terms.X_WE if X_d is None else X_d
+    V_d = np.zeros(6) if V_d is None else V_d
+    return singularity_torques(
+        terms, v, [], X_d, V_d, np.zeros(6), np.zeros((0, 3)), config,
+        lambda *a: None, np.full(plant.num_velocities(), 1e6), q_nominal=q_nominal,
+    ), terms  # fmt: skip
+
+
+def test_limit_level_realizes_its_acceleration_at_the_top(iiwa):
+    plant, frame = iiwa
+    lim = JointLimits.from_plant(plant)
+    q = np.array([0.3, 0.5, 0.2, -1.8, 0.1, 0.85, lim.upper[6] - 0.01])  # q7 1 cm·rad from it
+    v = np.array([0.1, -0.2, 0.1, 0.05, 0.0, 0.1, 0.4])
+    cfg = StrategyConfig(joint_limits=lim)
+    r, terms = _law_tick(plant, frame, q, v, cfg)
+    vdot = np.linalg.solve(terms.A, r.tau - terms.g - terms.b)
+    edge = lim.upper[6] - lim.buffer
+    want = lim.kp * (edge - q[6]) - lim.kd * v[6]  # rad/s²: back towards the buffer's edge
+    assert vdot[6] == pytest.approx(want, rel=1e-8)
+    # and the 6-D task below it is still realized (redundancy): J v̇ + J̇v = F*
+    e_free = np.linalg.norm(terms.J @ vdot + terms.Jdotv - (-40.0 * terms.V_WE))
+    assert e_free < 1e-6
+
+
+def test_limit_level_hands_over_without_a_step(iiwa):
+    plant, frame = iiwa
+    lim = JointLimits.from_plant(plant)
+    v = np.array([0.0, 0.1, 0.0, 0.0, 0.0, 0.0, 0.8])
+    cfg = StrategyConfig(joint_limits=lim)
+    taus = []
+    for d in np.linspace(1.2 * lim.buffer, 0.3 * lim.buffer, 400):  # into the buffer
+        q = np.array([0.0, 0.5, 0.0, -1.8, 0.0, 0.85, lim.upper[6] - d])
+        taus.append(_law_tick(plant, frame, q, v, cfg)[0].tau)
+    steps = np.abs(np.diff(np.array(taus), axis=0)) / effort_limits_of(plant)
+    # 0.2 mrad apart: a step is a few 1e-4 of a limit at most (the torque is continuous)
+    assert steps.max() < 2e-3
+
+
+def test_posture_level_does_not_disturb_the_task(iiwa):
+    plant, frame = iiwa
+    rng = np.random.default_rng(11)
+    cfg = StrategyConfig(posture=PostureTask())
+    for _ in range(10):
+        q = rng.uniform(-1.5, 1.5, 7)
+        v = rng.standard_normal(7) * 0.3
+        X_d = RigidTransform(RollPitchYaw(rng.uniform(-0.05, 0.05, 3)), [0.5, 0.1, 0.6])
+        q1, q2 = (q + rng.standard_normal(7) * 0.5 for _ in range(2))
+        a, terms = _law_tick(plant, frame, q, v, cfg, X_d=X_d, q_nominal=q1)
+        b, _ = _law_tick(plant, frame, q, v, cfg, X_d=X_d, q_nominal=q2)
+        dvdot = np.linalg.solve(terms.A, a.tau - b.tau)  # rad/s²
+        assert np.linalg.norm(dvdot) > 1e-4  # the posture acts ...
+        # ... only in the task's dynamically consistent null space: J A⁻¹ Δτ = 0
+        assert np.linalg.norm(terms.J @ dvdot) < 1e-9 * np.linalg.norm(dvdot)
+
+
+def test_velocity_limits_scale_a_fast_command(iiwa):
+    plant, frame = iiwa
+    vel = VelocityLimits.from_plant(plant)
+    q = np.array([0.0, 0.5, 0.0, -1.8, 0.0, 0.85, 0.0])
+    v = np.zeros(7)
+    terms, _ = _terms(plant, frame, q, v)
+    V_d = np.r_[0, 0, 0, 2.0, 0, 0]  # 2 m/s: beyond what the joints allow
+    on, _ = _law_tick(plant, frame, q, v, StrategyConfig(velocity_limits=vel), V_d=V_d)
+    off, _ = _law_tick(plant, frame, q, v, StrategyConfig(), V_d=V_d)
+    acc = [np.linalg.solve(terms.A, r.tau - terms.g - terms.b) for r in (on, off)]
+    Va = [terms.J @ a for a in acc]  # task accelerations (v = 0: J̇v = 0)
+    # scaled, not clipped per joint: the same direction, smaller
+    cos = Va[0] @ Va[1] / (np.linalg.norm(Va[0]) * np.linalg.norm(Va[1]))
+    assert cos > 1 - 1e-9 and np.linalg.norm(Va[0]) < 0.5 * np.linalg.norm(Va[1])
+
+
+# -- the controller: the nominal posture port and the compiled tick's hand-over --------------
+
+
+def test_nominal_posture_port_is_checked_and_used(iiwa):
+    plant, frame = iiwa
+    c = SingularityController(plant, frame)
+    ctx = c.CreateDefaultContext()
+    q = np.array([0.0, 0.5, 0.0, -1.8, 0.0, 0.85, 0.0])
+    c.GetInputPort("estimated_state").FixValue(ctx, np.r_[q, np.zeros(7)])
+    pc = plant.CreateDefaultContext()
+    plant.SetPositions(pc, q)
+    X = plant.CalcRelativeTransform(pc, plant.world_frame(), frame)
+    c.GetInputPort("X_WE_desired").FixValue(ctx, X)
+    c.GetInputPort("V_WE_desired").FixValue(ctx, np.zeros(6))
+    c.GetInputPort("A_WE_desired").FixValue(ctx, np.zeros(6))
+    at_rest = np.array(c.GetOutputPort("actuation").Eval(ctx))  # nominal = current q
+    c.GetInputPort("nominal_posture").FixValue(ctx, q + 0.2)
+    moved = np.array(c.GetOutputPort("actuation").Eval(ctx))
+    assert np.linalg.norm(moved - at_rest) > 1e-3
+    c.GetInputPort("nominal_posture").FixValue(ctx, np.full(7, np.nan))
+    with pytest.raises(InputPortError, match="nominal_posture"):
+        c.GetOutputPort("actuation").Eval(ctx)
+
+
+def _puma_pair(puma_plant):
+    frame = puma_plant.GetFrameByName("link6")
+    return Pair(lambda law: SingularityController(puma_plant, frame, law=law))
+
+
+def test_compiled_tick_hands_limit_and_speed_ticks_to_the_numpy_law(puma_plant):
+    pair = _puma_pair(puma_plant)
+    lo = puma_plant.GetPositionLowerLimits()
+    frame = puma_plant.GetFrameByName("link6")
+    ctx = puma_plant.CreateDefaultContext()
+    cases = 0
+    for d in (0.2 * DEFAULT_LIMIT_BUFFER, 0.7 * DEFAULT_LIMIT_BUFFER, 0.99 * DEFAULT_LIMIT_BUFFER):
+        q = np.array([0.0, lo[1] + d, -1.0, 0.3, 0.6, 0.1])  # joint 2 inside its buffer
+        puma_plant.SetPositions(ctx, q)
+        X = puma_plant.CalcRelativeTransform(ctx, puma_plant.world_frame(), frame)
+        x = np.r_[q, 0.1, -0.5, 0.2, 0.0, 0.1, 0.0]
+        for V in (np.zeros(6), np.r_[0, 0, 0, 3.0, 0, 0]):  # 3 m/s: scaled to the limits
+            a, b = pair.assert_equal(x, X, V, np.zeros(6), np.zeros((3, 3)))
+            cases += 1
+    assert cases == 6
