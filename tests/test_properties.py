@@ -37,6 +37,13 @@ def probe():
     return ActuationProbe()
 
 
+@pytest.fixture(scope="module")
+def free_probe():
+    """Without the joint-limit level: random q may lie in a limit buffer (or beyond a
+    limit), where that level rightly pulls the joint back (tests/test_laws_joint_space.py)."""
+    return ActuationProbe(joint_limits=None)
+
+
 def snapped(probe, q_raw, names):
     q = Puma560Singularities(probe.plant).snap_to(np.asarray(q_raw, float), names)
     factors = probe.controller.singularity_model().factors(q)
@@ -79,7 +86,8 @@ def test_actuation_is_finite_and_within_limits(
 @pytest.mark.parametrize("names", SNAP_SETS, ids=label)
 @settings(max_examples=5, **SETTINGS)
 @given(q_raw=vectors(6, -math.pi, math.pi))
-def test_at_rest_on_target_the_torque_is_gravity_compensation(probe, names, q_raw):
+def test_at_rest_on_target_the_torque_is_gravity_compensation(free_probe, names, q_raw):
+    probe = free_probe
     q = snapped(probe, q_raw, names)
     tau = probe.actuation(q, np.zeros(6), probe.pose(q), np.zeros(6), np.zeros(6), None)
     pc = probe.plant.CreateDefaultContext()

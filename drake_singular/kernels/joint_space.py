@@ -49,12 +49,12 @@ def command_speed_ratio(J, V_command, directions, weights, limit_fraction, dampi
 
 
 @njit(cache=True, error_model="numpy")
-def needs_joint_levels(q, lo_edge, hi_edge, J, V_d, e, cat_gain, cat_max, dirs, weights,
-                       limit_fraction, damping):  # fmt: skip
+def needs_joint_levels(q, lo_edge, hi_edge, J, V_d, A_d, e, cat_gain, cat_max, kd, dirs,
+                       weights, limit_fraction, damping):  # fmt: skip
     """True if a joint is inside its limit buffer (q < lo_edge or q > hi_edge; ±inf edges
-    where off) or the command V_d + sat(cat_gain·e) (the catch-up saturated per block at
-    cat_max = (angular, linear)) implies joint rates beyond ``limit_fraction`` (an empty
-    ``limit_fraction``: no velocity limits)."""
+    where off) or the command a time constant ahead, V_d + sat(cat_gain·e) + A_d/kd (the
+    catch-up saturated per block at cat_max = (angular, linear)), implies joint rates
+    beyond ``limit_fraction`` (an empty ``limit_fraction``: no velocity limits)."""
     for i in range(q.shape[0]):
         if q[i] < lo_edge[i] or q[i] > hi_edge[i]:
             return True
@@ -67,4 +67,6 @@ def needs_joint_levels(q, lo_edge, hi_edge, J, V_d, e, cat_gain, cat_max, dirs, 
         if nrm > cat_max[b]:
             c = c * (cat_max[b] / nrm)
         V[3 * b : 3 * b + 3] = V_d[3 * b : 3 * b + 3] + c
+    for i in range(6):
+        V[i] = V[i] + A_d[i] / kd[i]
     return command_speed_ratio(J, V, dirs, weights, limit_fraction, damping) > 1.0

@@ -146,6 +146,7 @@ def singularity_torques(
     gains = config.gains
     e, catchup = velocity_command(terms, X_desired, gains)
     weights = np.array([blend_weight(s.measure, s.epsilon, gains.blend) for s in sings])
+    Kd = per_row(gains.kd_orientation, gains.kd_position)
     if config.velocity_limits is not None:
         removed = [np.eye(6)[r] for r in config.excluded_rows]
         fades = [1.0] * len(removed)
@@ -153,11 +154,13 @@ def singularity_torques(
             if w > 0.0:
                 removed.append(s.direction)
                 fades.append(float(w))
-        V_command = V_desired + catchup
-        scale = speed_scale(terms.J, V_command, removed, config.velocity_limits, fades)
-        if scale < 1.0:  # the task's speed, not its path: every commanded term alike
-            V_desired, A_desired, catchup = scale * V_desired, scale**2 * A_desired, scale * catchup
-    Kd = per_row(gains.kd_orientation, gains.kd_position)
+        # F* = K_v(V_ahead − V): the task velocity the PD drives towards is the command a
+        # time constant 1/K_v ahead, V_ahead = V_d + catch-up + A_d/K_v; that is what is
+        # held to the joint speed limits, every commanded term scaled alike (speed, not path)
+        V_ahead = V_desired + catchup + A_desired / Kd
+        scale = speed_scale(terms.J, V_ahead, removed, config.velocity_limits, fades)
+        if scale < 1.0:
+            V_desired, A_desired, catchup = scale * V_desired, scale * A_desired, scale * catchup
     Fstar = A_desired + Kd * (V_desired + catchup - terms.V_WE)
     desired = DesiredMotion(X_desired, V_desired, A_desired)
     strategy_tasks, new_held, fade = _strategy_tasks(
@@ -429,7 +432,7 @@ class JointLevels:
         joints, w = self.limit_joints, self.limit_weights
         if not joints:
             return [([], 1.0)]
-        out = []
+        out: list[tuple[list[Task], float]] = []
         for r in range(len(joints) + 1):
             for L in itertools.combinations(joints, r):
                 wL = 1.0
@@ -486,6 +489,8 @@ class ChangKhatibLaw(TorqueLaw):
             velocity_limits=velocity_limits,
             posture=posture,
         )
+        #: whether the law has a posture level (reads DesiredMotion.q_nominal)
+        self.uses_nominal_posture = posture is not None
         self.type1_targets: Type1Targets = type1_targets or _no_type1_targets
         self.effort_limits = np.asarray(effort_limits, dtype=float)
         self.kd_null = self.config.gains.kd_null
@@ -508,11 +513,6 @@ class ChangKhatibLaw(TorqueLaw):
     @property
     def gains(self) -> ControllerGains:
         return self.config.gains
-
-    @property
-    def uses_nominal_posture(self) -> bool:
-        """Whether the law has a posture level (reads DesiredMotion.q_nominal)."""
-        return self.config.posture is not None
 
     def compute(
         self,

@@ -90,6 +90,7 @@ class CompiledChangKhatibLaw(ChangKhatibLaw):
         kp = np.repeat([g.kp_orientation, g.kp_position], 3)
         kd = np.repeat([g.kd_orientation, g.kd_position], 3)
         self.cat_gain = kp / kd
+        self.kd_rows = kd
         self.cat_max = np.array([g.max_catchup_angular, g.max_catchup_linear])
         self.limit_fraction = (
             np.zeros(0) if vel is None else np.array(vel.fraction * vel.limits, dtype=float)
@@ -146,7 +147,7 @@ class CompiledChangKhatibLaw(ChangKhatibLaw):
         )  # fmt: skip
         buf.fault = False
 
-    def needs_oracle(self, buf: TickBuffers, q: Any, J: Any, V_d: Any) -> bool:
+    def needs_oracle(self, buf: TickBuffers, q: Any, J: Any, V_d: Any, A_d: Any) -> bool:
         """Whether the tick in ``buf`` needs the joint-space levels the kernels do not
         compute (a joint in its limit buffer, or a command to scale to the velocity
         limits): then the controller runs the numpy law for this tick instead."""
@@ -154,8 +155,8 @@ class CompiledChangKhatibLaw(ChangKhatibLaw):
             return True
         return bool(
             needs_joint_levels(
-                q, self.lo_edge, self.hi_edge, J, V_d, buf.task_error, self.cat_gain,
-                self.cat_max, buf.directions, buf.weights, self.limit_fraction,
+                q, self.lo_edge, self.hi_edge, J, V_d, A_d, buf.task_error, self.cat_gain,
+                self.cat_max, self.kd_rows, buf.directions, buf.weights, self.limit_fraction,
                 self.speed_damping,
             )
         )  # fmt: skip
@@ -228,6 +229,6 @@ def warm_up() -> float:
               buf.djac, buf.t1, buf.out)  # fmt: skip
     check_inputs(np.zeros(2 * n), np.zeros(6), np.zeros(6), np.eye(4, order="F"))
     needs_joint_levels(z.copy(), np.full(n, -1.0), np.full(n, 1.0), J, np.zeros(6), np.zeros(6),
-                       np.ones(6), np.ones(2), buf.directions, buf.weights, np.full(n, 3.0),
-                       1e-3)  # fmt: skip
+                       np.zeros(6), np.ones(6), np.ones(2), np.ones(6), buf.directions,
+                       buf.weights, np.full(n, 3.0), 1e-3)  # fmt: skip
     return time.perf_counter() - t0
