@@ -121,6 +121,31 @@ def test_model_error_and_faults_change_the_plant_and_stay_stable():
 
 
 @pytest.mark.slow
+def test_model_error_and_faults_on_the_redundant_arm():
+    base = load_scenario(stress.REDUNDANT_ARM_SCENARIO)  # iiwa 14, through q6 = 0
+    base = dataclasses.replace(
+        base,
+        waypoints=[dataclasses.replace(base.waypoints[0], time=1.5)],
+        duration=2.0,
+        criteria=stress.NO_CRITERIA,
+    )
+    cases = {}
+    for name, fields in stress.FAULT_VARIANTS.items():
+        cases[name] = _run(dataclasses.replace(base, **fields))
+        _bounded(cases[name])
+    nominal = cases["nominal"]
+    assert nominal["max_position_error_m"] < 1e-4  # m
+    for name in ("friction", "sensor_noise", "torque_limits_halved"):
+        assert cases[name]["max_position_error_m"] < 0.01
+    assert cases["friction"]["max_position_error_m"] > 10 * nominal["max_position_error_m"]
+    # An unknown 1 kg at the flange sags the arm by ~8 cm (no integrator): the task
+    # stiffness is K_p Λ, and Λ at the flange is small along what the light wrist links
+    # carry (BUILD_NOTES, known limits). Bounded, and far from the PUMA's millimetres.
+    assert 0.01 < cases["payload_1kg"]["final_position_error_m"] < 0.15
+    assert cases["sensor_noise"]["max_torque_step_ratio"] > 3 * nominal["max_torque_step_ratio"]
+
+
+@pytest.mark.slow
 def test_repeated_lock_entries_and_exits_do_not_drift():
     # Two in-out cycles of 2.5 s (the stress command runs 60 s of 5 s cycles).
     sc = stress.long_run_scenario(duration=5.0, leg=1.0, hold=0.25)

@@ -129,15 +129,28 @@ IIWA14_POSES = {
 }
 
 
-def add_iiwa14(plant: MultibodyPlant, *, model_name: str | None = None) -> ModelInstanceIndex:
+#: Viscous joint damping (N·m·s/rad) of Drake's iiwa14 description, for the simulated
+#: arm of the ``friction`` variant (the model file itself has none).
+IIWA14_JOINT_DAMPING = 0.5
+
+
+def add_iiwa14(
+    plant: MultibodyPlant, *, friction: bool = False, model_name: str | None = None
+) -> ModelInstanceIndex:
     """Adds the KUKA LBR iiwa 14 (7 revolute joints, models/iiwa14.urdf), base welded.
 
     Its kinematics, limits and inertias are those of Drake's ``iiwa_description`` (see
-    the model file's header and ``models/LICENSE-iiwa14.txt``); joint damping is zero.
-    The operational frame is ``ee``: the flange centre, 0.045 m beyond link 7, z along
-    the flange normal.
+    the model file's header and ``models/LICENSE-iiwa14.txt``); joint damping is zero,
+    or :data:`IIWA14_JOINT_DAMPING` on every joint with ``friction``. The operational
+    frame is ``ee``: the flange centre, 0.045 m beyond link 7, z along the flange normal.
     """
-    return _add_welded(plant, IIWA14_URL, model_name)
+    instance = _add_welded(plant, IIWA14_URL, model_name)
+    if friction:
+        for index in plant.GetJointIndices(instance):
+            joint = plant.get_mutable_joint(index)
+            if joint.num_velocities() == 1:
+                joint.set_default_damping(IIWA14_JOINT_DAMPING)
+    return instance
 
 
 def joint_effort_limits(plant: MultibodyPlant) -> list[float]:

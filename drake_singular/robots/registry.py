@@ -181,8 +181,7 @@ PLANAR_3R = RobotSpec(
 
 
 def _add_iiwa14(plant: MultibodyPlant, friction: bool) -> ModelInstanceIndex:
-    # The model file has no joint damping: friction changes nothing.
-    return add_iiwa14(plant)
+    return add_iiwa14(plant, friction=friction)
 
 
 IIWA14 = RobotSpec(

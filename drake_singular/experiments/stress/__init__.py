@@ -1,6 +1,6 @@
 """Stress and fault tests of the singularity controller (issue 7), and ``drake-singular stress``.
 
-What runs (all on the PUMA 560, closed loop unless said otherwise):
+What runs (on the PUMA 560, closed loop, unless said otherwise):
 
 - **input faults** (:mod:`.faults`): an InputFaultInjector between the trajectory source
   and the controller makes ``X_WE_desired`` and ``V_WE_desired`` NaN for 50 ms, once
@@ -12,7 +12,8 @@ What runs (all on the PUMA 560, closed loop unless said otherwise):
   1 m waypoint in 0.1 s (≈ 10× the speed the arm can follow);
 - **model error and faults** (:func:`fault_variants`): joint friction, an unknown
   1 kg payload, sensor noise and halved torque limits, each a variant of a built-in
-  scenario run through :func:`~drake_singular.scenarios.run.run_scenario`;
+  scenario run through :func:`~drake_singular.scenarios.run.run_scenario` — PUMA
+  scenarios and the 7-DoF iiwa 14's ``iiwa_wrist_line``;
 - **long run** (:mod:`.long_run`): 60 s of repeated entries into and exits out of the
   elbow and wrist locks, with error statistics per 10 s window and the process's
   resident memory at 10 s and at the end;
@@ -52,7 +53,7 @@ from drake_singular.experiments.stress.probe import (
     random_actuation_checks,
     random_inputs,
 )
-from drake_singular.experiments.stress.report import run_stress
+from drake_singular.experiments.stress.report import REDUNDANT_ARM_SCENARIO, run_stress
 
 __all__ = [
     "FAULT_VARIANTS",
@@ -61,6 +62,7 @@ __all__ = [
     "POSITION_ERROR_MARGIN_M",
     "Q_LOCKS",
     "Q_REGULAR",
+    "REDUNDANT_ARM_SCENARIO",
     "SNAP_SETS",
     "ActuationProbe",
     "commanded_excursion",

@@ -11,9 +11,16 @@ from drake_singular.experiments.stress.common import (
     rss_mb,
 )
 from drake_singular.experiments.stress.extremes import extreme_commands
-from drake_singular.experiments.stress.faults import fault_variants, input_fault_run
+from drake_singular.experiments.stress.faults import (
+    FAULT_VARIANTS,
+    fault_variants,
+    input_fault_run,
+)
 from drake_singular.experiments.stress.long_run import long_run
 from drake_singular.experiments.stress.probe import random_actuation_checks
+
+#: The 7-DoF scenario the model-error variants also run (KUKA iiwa 14).
+REDUNDANT_ARM_SCENARIO = "iiwa_wrist_line"
 
 
 def run_cases(*, quick: bool = False, say: Callable[[str], None] = lambda m: None) -> dict:
@@ -30,6 +37,13 @@ def run_cases(*, quick: bool = False, say: Callable[[str], None] = lambda m: Non
     say("model error and faults")
     variants = fault_variants(
         ("elbow_wrist_exit",) if quick else ("elbow_wrist_exit", "line_through_wrist")
+    )
+    # the redundant 7-DoF arm beside the PUMA (numeric model, posture level on)
+    variants.update(
+        fault_variants(
+            (REDUNDANT_ARM_SCENARIO,),
+            ("nominal", "payload_1kg") if quick else tuple(FAULT_VARIANTS),
+        )
     )
     for sname, by_variant in variants.items():
         for vname, case in by_variant.items():
