@@ -29,6 +29,7 @@ from drake_singular.errors import (  # noqa: E402
 from drake_singular.laws.base import DesiredMotion, TickResult, TorqueLaw  # noqa: E402
 from drake_singular.laws.chang_khatib import ChangKhatibLaw, ControllerGains  # noqa: E402
 from drake_singular.laws.compiled import CompiledChangKhatibLaw  # noqa: E402
+from drake_singular.laws.joint_space import JointLimits, PostureTask, VelocityLimits  # noqa: E402
 from drake_singular.laws.osc import (  # noqa: E402
     AdaptiveDampedOscLaw,
     DampedOscLaw,
@@ -113,6 +114,9 @@ __all__ = [
     "ControllerGains",
     "ChangKhatibLaw",
     "CompiledChangKhatibLaw",
+    "JointLimits",
+    "VelocityLimits",
+    "PostureTask",
     "PinvOscLaw",
     "DampedOscLaw",
     "AdaptiveDampedOscLaw",

@@ -1,6 +1,6 @@
 # The PUMA's wrist centre is commanded 0.3 m back and 0.5 m down in 2 s, into the base
 # column, held 1 s and brought back in 2 s. Joint 2 reaches its -45 deg limit on the
-# way; the limit level (5 deg buffer) holds it 3 deg off the stop, the target is then
+# way; the limit level (5 deg buffer) holds it 2.6 deg off the stop, the target is then
 # unreachable, and the arm follows again when the target comes back. The orthogonal
 # error bound is lifted for this scenario only: a target inside the base cannot be
 # tracked (physical; BUILD_NOTES, "Joint-space levels").
