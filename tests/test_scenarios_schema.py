@@ -111,6 +111,39 @@ BAD_FILES = [
         "snap_to[0]",
         "planar_3r has no singularity",
     ),
+    # the joint-space keys (issue 14)
+    (GOOD + "joint_limit_buffer: 0.0\n", "joint_limit_buffer", "must be > 0"),
+    (GOOD + "posture_task: always\n", "posture_task", "auto, on or off"),
+    (GOOD + "nominal_posture: [0, 0, 0]\n", "nominal_posture", "6 joints, got 3"),
+    (GOOD + "nominal_posture: [0, 0, .nan, 0, 0, 0]\n", "nominal_posture", "finite"),
+    (
+        GOOD + "criteria: {min_limit_distance_rad: -1.0}\n",
+        "criteria.min_limit_distance_rad",
+        ">= 0",
+    ),
+    (GOOD + "singularity_model: fancy\n", "singularity_model", "default or numeric"),
+    (
+        GOOD + "singularity_model: numeric\nepsilons: {elbow: 0.05}\n",
+        "epsilons",
+        "not the numeric one",
+    ),
+    (
+        GOOD + "joint_waypoints:\n  - {time: 1.0, q: [0, 0, 0]}\n",
+        "joint_waypoints[0].q",
+        "6 finite values",
+    ),
+    (
+        GOOD + "joint_waypoints:\n  - {time: 1.0, q: [0, 0, 0, 0, 0, 0]}\n"
+        "  - {time: 0.5, q: [0, 0, 0, 0, 0, 0]}\n",
+        "joint_waypoints[1].time",
+        "increase",
+    ),
+    (
+        GOOD
+        + "waypoints:\n  - {time: 1.0}\njoint_waypoints:\n  - {time: 2.0, q: [0, 0, 0, 0, 0, 0]}\n",
+        "joint_waypoints",
+        "not both",
+    ),
 ]
 
 

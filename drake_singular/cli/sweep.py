@@ -100,10 +100,18 @@ def _controllers(text: str | None) -> list[str] | None:
 def _print_dry_run(cases) -> None:
     for c in cases:
         p = c.params
+        head = f"{c.index:5d} {c.case_id} {p['family']:<16} {c.controller:<17} "
+        if p["motion_kind"] == "joint_line":
+            start = "at" if p["start_exact"] else f"f={p['start_fraction']:+.2f}"
+            print(
+                f"{head}{p['singularity']:<8} {start:<10} joint_line "
+                f"h={p['line_half_width_rad']:.3f} rad {p['robot']} ({p['singularity_model']}) "
+                f"T={p['duration']:g}"
+            )
+            continue
         start = "at" if p["start_exact"] else f"s0={p['start_measure']:+.4f}"
         print(
-            f"{c.index:5d} {c.case_id} {p['family']:<16} {c.controller:<17} "
-            f"{p['singularity']:<8} {start:<10} {p['motion_kind']} "
+            f"{head}{p['singularity']:<8} {start:<10} {p['motion_kind']} "
             f"{p['motion_distance']:+.3f} theta={p['motion_angle_deg']:4.1f} "
             f"T={p['duration']:g} {p['posture']}"
         )

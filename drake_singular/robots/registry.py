@@ -92,11 +92,18 @@ class RobotSpec:
         return plant.GetFrameByName(self.frame)
 
     def make_singularity_model(
-        self, plant: MultibodyPlant, *, epsilons: Mapping[str, float] | None = None
+        self,
+        plant: MultibodyPlant,
+        *,
+        epsilons: Mapping[str, float] | None = None,
+        numeric: bool = False,
     ) -> SingularityModel:
         """The singularity model scenarios use for this robot, built on the finalized
         ``plant``; ``epsilons`` (name → εᵢ) overrides the defaults for named
-        singularities (None or empty: the defaults)."""
+        singularities (None or empty: the defaults). ``numeric``: the generic SVD model
+        on the robot's task rows instead (for every robot; no named singularities)."""
+        if numeric:
+            return _numeric_model(self, plant, epsilons)
         return self.model_factory(self, plant, epsilons)
 
     def postures(self, posture: str) -> dict[str, float]:

@@ -2,6 +2,7 @@
 
 from drake_singular.scenarios.schema import (
     Criteria,
+    JointWaypoint,
     Scenario,
     Waypoint,
     list_scenarios,
@@ -13,6 +14,7 @@ from drake_singular.scenarios.schema import (
 __all__ = [
     "load_scenario_file",
     "Criteria",
+    "JointWaypoint",
     "Scenario",
     "Waypoint",
     "list_scenarios",

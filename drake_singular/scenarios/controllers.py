@@ -31,7 +31,11 @@ ControllerFactory = Callable[..., LeafSystem]
 def _common_kwargs(control_plant: MultibodyPlant, scenario: Scenario, effort_limits) -> dict:
     """The singularity model, gains, control period, limits and task rows of a scenario."""
     robot = get_robot(scenario.robot)
-    model = robot.make_singularity_model(control_plant, epsilons=scenario.epsilons or None)
+    model = robot.make_singularity_model(
+        control_plant,
+        epsilons=scenario.epsilons or None,
+        numeric=scenario.singularity_model == "numeric",
+    )
     return dict(
         singularities=model,
         gains=scenario.gains,
@@ -56,6 +60,8 @@ def make_singularity_controller(
     """
     kwargs = _common_kwargs(control_plant, scenario, effort_limits)
     postures = get_robot(scenario.robot).postures(scenario.posture)
+    if scenario.singularity_model == "numeric":
+        postures = {}  # the numeric model's names are not the robot's named singularities
     kwargs.update(joint_space_kwargs(control_plant, scenario))
     return SingularityController(
         control_plant, frame, postures=postures, **kwargs, **controller_kwargs

@@ -71,6 +71,17 @@ class Waypoint:
 
 
 @dataclasses.dataclass
+class JointWaypoint:
+    """A joint configuration ``q`` (rad) the desired motion passes through at ``time`` (s):
+    the desired pose is the forward kinematics of the joint path (minimum-jerk in q between
+    joint waypoints), so the motion is feasible by construction — e.g. a joint-space line
+    through a singular configuration."""
+
+    time: float = 1.0
+    q: typing.List[float] = dataclasses.field(default_factory=list)
+
+
+@dataclasses.dataclass
 class Criteria:
     """Acceptance criteria of a scenario (SI units). A check is skipped when None."""
 
@@ -102,6 +113,10 @@ class Scenario:
             q0 to the nearest configuration where those measures are 0).
         waypoints: desired poses with times; the trajectory is cubic in position
             and orientation with zero velocity at both ends of each segment.
+        joint_waypoints: instead of ``waypoints``, joint configurations with times; the
+            desired pose follows their forward kinematics (:class:`JointWaypoint`).
+        singularity_model: ``default`` (the robot's: the PUMA's analytic model) or
+            ``numeric`` (the generic SVD model, for any arm).
         duration: simulated time (s), at least the last waypoint's time.
         posture: ``up`` or ``down`` (PUMA elbow), or ``+``/``-`` — the sign of Type 1
             measures when leaving sᵢ = 0.
@@ -124,6 +139,7 @@ class Scenario:
     q0: typing.List[float] = dataclasses.field(default_factory=list)
     snap_to: typing.List[str] = dataclasses.field(default_factory=list)
     waypoints: typing.List[Waypoint] = dataclasses.field(default_factory=list)
+    joint_waypoints: typing.List[JointWaypoint] = dataclasses.field(default_factory=list)
     duration: float = 3.0
     posture: str = "up"
     gains: ControllerGains = dataclasses.field(default_factory=ControllerGains)
@@ -135,6 +151,7 @@ class Scenario:
     v_noise_rad_s: float = 0.0
     torque_limit_scale: float = 1.0
     seed: int = 0
+    singularity_model: str = "default"
     joint_limits: bool = True
     joint_limit_buffer: float = 0.08726646259971647
     velocity_limits: bool = True
@@ -178,7 +195,16 @@ class Scenario:
         for i, w in enumerate(self.waypoints):
             _check_waypoint(bad, self.robot, named, f"waypoints[{i}]", w, last)
             last = w.time
-        if self.waypoints and self.duration < last:
+        if self.joint_waypoints and self.waypoints:
+            bad("joint_waypoints", "give waypoints or joint_waypoints, not both")
+        for i, jw in enumerate(self.joint_waypoints):
+            key = f"joint_waypoints[{i}]"
+            if not (math.isfinite(jw.time) and jw.time > last):
+                bad(f"{key}.time", f"times must increase from > 0, got {jw.time} after {last}")
+            if len(jw.q) != n or not all(math.isfinite(x) for x in jw.q):
+                bad(f"{key}.q", f"needs {n} finite values (rad), got {jw.q}")
+            last = jw.time
+        if (self.waypoints or self.joint_waypoints) and self.duration < last:
             bad("duration", f"{self.duration} s is before the last waypoint ({last} s)")
         _check_faults_and_epsilons(bad, self, named)
         _check_joint_space(bad, self, n)
@@ -243,6 +269,14 @@ def _check_faults_and_epsilons(bad, scenario: Scenario, named: dict) -> None:
 
 
 def _check_joint_space(bad, scenario: Scenario, n: int) -> None:
+    if scenario.singularity_model not in ("default", "numeric"):
+        bad(
+            "singularity_model",
+            f"must be default or numeric, got {scenario.singularity_model!r}",
+        )
+    if scenario.singularity_model == "numeric":
+        if scenario.epsilons:
+            bad("epsilons", "names singularities of the robot's default model, not the numeric one")
     buf = scenario.joint_limit_buffer
     if not (math.isfinite(buf) and buf > 0):
         bad("joint_limit_buffer", f"must be > 0 (rad), got {buf}")

@@ -12,7 +12,7 @@ from drake_singular.errors import ScenarioError
 from drake_singular.robots import RobotSpec, get_robot
 from drake_singular.scenarios.schema import Scenario, Waypoint
 from drake_singular.singularities import ROTATIONAL
-from drake_singular.systems.trajectory import smooth_pose_trajectory
+from drake_singular.systems.trajectory import min_jerk, smooth_pose_trajectory
 
 
 def build_trajectory(
@@ -35,6 +35,8 @@ def build_trajectory(
     control_plant.SetPositions(ctx, q0)
     frame = robot.operational_frame(control_plant)
     X0 = control_plant.CalcRelativeTransform(ctx, control_plant.world_frame(), frame)
+    if scenario.joint_waypoints:
+        return _joint_path_trajectory(scenario, control_plant, frame, q0)
     model, sings = None, {}
     if robot.singularity_kinds:  # only named singularities can be scripted
         model = robot.make_singularity_model(control_plant)
@@ -47,6 +49,35 @@ def build_trajectory(
         times.append(scenario.duration)
         poses.append(X0)
     return smooth_pose_trajectory(times, poses)
+
+
+def _joint_path_trajectory(
+    scenario: Scenario, plant: MultibodyPlant, frame, q0: np.ndarray, knot_period: float = 0.025
+) -> PiecewisePose:
+    """The forward kinematics of the joint path q0 → joint waypoints (minimum-jerk in q on
+    each segment, sampled every ``knot_period`` s), as a cubic PiecewisePose at rest at both
+    ends; held at the last pose until the end."""
+    ctx = plant.CreateDefaultContext()
+    W = plant.world_frame()
+
+    def pose(q):
+        plant.SetPositions(ctx, q)
+        return plant.CalcRelativeTransform(ctx, W, frame)
+
+    ts, Xs = [0.0], [pose(q0)]
+    t_prev, q_prev = 0.0, np.asarray(q0, float)
+    for jw in scenario.joint_waypoints:
+        q_next = np.asarray(jw.q, float)
+        m = max(2, int(np.ceil((jw.time - t_prev) / knot_period)))
+        for j in range(1, m + 1):
+            s = min_jerk(j / m)
+            ts.append(t_prev + (jw.time - t_prev) * j / m)
+            Xs.append(pose((1 - s) * q_prev + s * q_next))
+        t_prev, q_prev = jw.time, q_next
+    if scenario.duration > t_prev + 1e-9:
+        ts.append(scenario.duration)
+        Xs.append(Xs[-1])
+    return PiecewisePose.MakeCubicLinearWithEndLinearVelocity(ts, Xs, np.zeros(3), np.zeros(3))
 
 
 def _waypoint_pose(

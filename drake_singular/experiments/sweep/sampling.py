@@ -39,7 +39,7 @@ from drake_singular.errors import ScenarioError
 from drake_singular.experiments.sweep.spec import Family, SweepSpec
 from drake_singular.laws.chang_khatib import ControllerGains
 from drake_singular.robots import elbow_posture_sign, get_robot
-from drake_singular.scenarios import Scenario, Waypoint
+from drake_singular.scenarios import JointWaypoint, Scenario, Waypoint
 from drake_singular.singularities.puma560 import Puma560Singularities
 
 #: Starts used when a family gives no ``start.q0`` (rad): regular poses near each
@@ -210,6 +210,9 @@ def _family_scenarios(
     sampler: _Sampler, spec: SweepSpec, fi: int, family: Family
 ) -> Iterator[tuple[Scenario, dict]]:
     """(scenario, params) of every sample × posture × duration × gains × εᵢ of a family."""
+    if family.line is not None:
+        yield from _line_scenarios(spec, fi, family)
+        return
     name = family.singularity
     for k in range(family.samples):
         d = _draws(spec, family, k)
@@ -227,6 +230,64 @@ def _family_scenarios(
                 scenario = _scenario(sample, start, posture, duration, gains, eps)
                 params = _params(sample, start, scenario, (gi, gains), (ei, eps), epsilon)
                 yield scenario, params
+
+
+def _line_scenarios(spec: SweepSpec, fi: int, family: Family) -> Iterator[tuple[Scenario, dict]]:
+    """(scenario, params) of every sample × duration × gains of a joint-line family (see
+    :class:`~drake_singular.experiments.sweep.spec.JointLine`)."""
+    line = family.line
+    assert line is not None
+    q_s0 = np.asarray(line.q_singular, float)
+    d = np.asarray(line.direction, float)
+    d = d / np.linalg.norm(d)
+    for k in range(family.samples):
+        rng = np.random.default_rng([spec.seed, zlib.crc32(family.name.encode()), k])
+        jitter = rng.uniform(-1.0, 1.0, q_s0.shape[0]) * line.jitter_rad
+        h = float(rng.uniform(*line.half_width_rad))
+        f = 0.0 if k < line.exact else float(rng.uniform(*line.start_fraction))
+        noise_seed = int(rng.integers(2**31 - 1))
+        q_s = q_s0.copy()
+        q_s[list(line.jitter_joints)] += jitter[list(line.jitter_joints)]
+        q_a, q_b = q_s + f * h * d, q_s + h * d
+        where = f"families[{fi}] ({family.name}) sample {k}"
+        for duration, (gi, gains) in itertools.product(family.durations, enumerate(family.gains)):
+            t_move = family.motion.move_fraction * duration
+            scenario = dataclasses.replace(
+                family.base,
+                name=f"{spec.name}.{family.name}.{k}",
+                description=f"sweep {spec.name}, family {family.name}, sample {k}",
+                q0=[float(x) for x in q_a],
+                joint_waypoints=[JointWaypoint(time=t_move, q=[float(x) for x in q_b])],
+                duration=float(duration),
+                gains=dataclasses.replace(ControllerGains(), **gains),
+                seed=noise_seed,
+            ).validate(where=where)
+            yield (
+                scenario,
+                {
+                    "spec": spec.name,
+                    "family": family.name,
+                    "sample": k,
+                    "singularity": family.singularity,
+                    "singularity_type": 0,  # not known before the run: the model decides
+                    "robot": scenario.robot,
+                    "singularity_model": scenario.singularity_model,
+                    "start_exact": k < line.exact,
+                    "start_fraction": f,
+                    "line_half_width_rad": h,
+                    "line_joint_speed_rad_s": (1.0 - f) * h / t_move,
+                    "motion_kind": "joint_line",
+                    "duration": float(duration),
+                    "move_time": float(t_move),
+                    "posture": scenario.posture,
+                    "gains": dict(gains),
+                    "gains_index": gi,
+                    "epsilons": {},
+                    "epsilons_index": 0,
+                    "q_start": [float(x) for x in q_a],
+                    "q_singular": [float(x) for x in q_s],
+                },
+            )
 
 
 def _waypoint(start: _Start, distance: float, t_move: float) -> Waypoint:

@@ -27,7 +27,16 @@ from drake_singular.laws.chang_khatib import ControllerGains
 from drake_singular.scenarios import Scenario
 
 #: Scenario fields the sampler sets (a family's ``base`` must leave them at the default).
-SAMPLER_OWNED = ("q0", "snap_to", "waypoints", "duration", "posture", "gains", "epsilons")
+SAMPLER_OWNED = (
+    "q0",
+    "snap_to",
+    "waypoints",
+    "joint_waypoints",
+    "duration",
+    "posture",
+    "gains",
+    "epsilons",
+)
 
 
 @dataclasses.dataclass
@@ -67,12 +76,47 @@ class Motion:
 
 
 @dataclasses.dataclass
+class JointLine:
+    """A joint-space line through a singular configuration, for any robot and model: the
+    desired motion is the forward kinematics of the line (feasible by construction).
+
+    Sample k: q_s = ``q_singular`` + U(±``jitter_rad``) on ``jitter_joints`` (joints that
+    keep the arm on the singular set, e.g. all but q4 for the iiwa's q4 = 0); h ~
+    U(``half_width_rad``), f ~ U(``start_fraction``) (the first ``exact`` samples: f = 0,
+    starting exactly on it); the arm starts at q_s + f·h·d (d = ``direction``, normalized)
+    and the line ends at q_s + h·d at ``motion.move_fraction`` of the duration.
+
+    Attributes:
+        q_singular: a configuration on the singular set (rad, one per joint).
+        direction: the line's joint-space direction (any length).
+        jitter_joints: indices of the joints jittered.
+        jitter_rad: the jitter's half-width (rad).
+        half_width_rad: [min, max] of h (rad).
+        start_fraction: [min, max] of f in [−1, 1): −1 starts the full width before the
+            singular set (a crossing), 0 on it (an exit), near 0 just inside or outside.
+        exact: how many of the samples (the first ones) start exactly at q_s.
+    """
+
+    q_singular: typing.List[float] = dataclasses.field(default_factory=list)
+    direction: typing.List[float] = dataclasses.field(default_factory=list)
+    jitter_joints: typing.List[int] = dataclasses.field(default_factory=list)
+    jitter_rad: float = 0.1
+    half_width_rad: typing.List[float] = dataclasses.field(default_factory=lambda: [0.2, 0.4])
+    start_fraction: typing.List[float] = dataclasses.field(default_factory=lambda: [-1.0, -1.0])
+    exact: int = 0
+
+
+@dataclasses.dataclass
 class Family:
     """One family of randomized cases around one singularity.
 
     Attributes:
         name: unique in the spec; part of every case's scenario name and random stream.
-        singularity: ``elbow``, ``overhead`` or ``wrist``.
+        singularity: ``elbow``, ``overhead`` or ``wrist`` (the PUMA's analytic model); for
+            a ``line`` family, a label naming what the line crosses.
+        line: a joint-space line family (:class:`JointLine`; any ``base.robot`` and
+            ``base.singularity_model``) instead of the PUMA's sampled starts; ``start``,
+            ``motion.distance``/``angle_deg`` and ``postures`` are then unused.
         samples: random starts drawn (each crossed with every grid below).
         start, motion: see :class:`Start`, :class:`Motion`.
         durations: simulated times (s), one case each.
@@ -97,6 +141,7 @@ class Family:
     epsilons: typing.List[dict[str, float]] = dataclasses.field(default_factory=lambda: [{}])
     controllers: typing.List[str] = dataclasses.field(default_factory=list)
     base: Scenario = dataclasses.field(default_factory=Scenario)
+    line: typing.Optional[JointLine] = None
 
 
 @dataclasses.dataclass
@@ -162,6 +207,9 @@ def _validate_family(bad: Complain, key: str, f: Family, known) -> None:
     from drake_singular.singularities import Puma560Singularities
 
     names = Puma560Singularities.names
+    if f.line is not None:
+        _validate_line_family(bad, key, f, known)
+        return
     if f.singularity not in names:
         bad(f"{key}.singularity", f"must be one of {list(names)}, got {f.singularity!r}")
     if f.samples < 1:
@@ -188,6 +236,57 @@ def _validate_family(bad: Complain, key: str, f: Family, known) -> None:
                 "is set by the sampler; use the family's start, "
                 "motion, durations, postures, gains and epsilons",
             )
+
+
+def _validate_line_family(bad: Complain, key: str, f: Family, known) -> None:
+    from drake_singular.robots import ROBOTS
+
+    line = f.line
+    assert line is not None
+    if not f.singularity:
+        bad(f"{key}.singularity", "needs a label (what the line crosses)")
+    if f.samples < 1:
+        bad(f"{key}.samples", f"must be >= 1, got {f.samples}")
+    robot = f.base.robot
+    if robot not in ROBOTS:
+        bad(f"{key}.base.robot", f"unknown robot {robot!r}; known: {sorted(ROBOTS)}")
+    n = ROBOTS[robot].num_joints
+    for name in ("q_singular", "direction"):
+        val = getattr(line, name)
+        if len(val) != n or not all(math.isfinite(x) for x in val):
+            bad(f"{key}.line.{name}", f"needs {n} finite values for {robot}, got {val}")
+    if not math.hypot(*line.direction) > 1e-9:
+        bad(f"{key}.line.direction", f"must be a non-zero vector, got {line.direction}")
+    for j, idx in enumerate(line.jitter_joints):
+        if not 0 <= idx < n:
+            bad(f"{key}.line.jitter_joints[{j}]", f"must be a joint index in [0, {n}), got {idx}")
+    if not (math.isfinite(line.jitter_rad) and line.jitter_rad >= 0):
+        bad(f"{key}.line.jitter_rad", f"must be >= 0, got {line.jitter_rad}")
+    _check_range(bad, f"{key}.line.half_width_rad", line.half_width_rad, 0.0, math.inf)
+    if not line.half_width_rad[0] > 0:
+        bad(f"{key}.line.half_width_rad", f"needs min > 0, got {line.half_width_rad}")
+    _check_range(bad, f"{key}.line.start_fraction", line.start_fraction, -1.0, 1.0, open_hi=True)
+    if not 0 <= line.exact <= f.samples:
+        bad(f"{key}.line.exact", f"must be in [0, samples={f.samples}], got {line.exact}")
+    m = f.motion
+    if not (math.isfinite(m.move_fraction) and 0 < m.move_fraction <= 1):
+        bad(f"{key}.motion.move_fraction", f"must be in (0, 1], got {m.move_fraction}")
+    for grid in ("durations", "gains", "epsilons"):
+        if not getattr(f, grid):
+            bad(f"{key}.{grid}", "needs at least one entry ([{}] for the defaults)")
+    for j, d in enumerate(f.durations):
+        if not (math.isfinite(d) and d > 0):
+            bad(f"{key}.durations[{j}]", f"must be > 0 s, got {d}")
+    if f.postures != ["up"]:
+        bad(f"{key}.postures", "a line family runs the line as given: leave postures unset")
+    if f.epsilons != [{}]:
+        bad(f"{key}.epsilons", "a line family has no named singularities to set ε for")
+    _validate_grids(bad, key, f, ())
+    _check_controllers(bad, f"{key}.controllers", f.controllers, known)
+    default = Scenario()
+    for k in SAMPLER_OWNED:
+        if getattr(f.base, k) != getattr(default, k):
+            bad(f"{key}.base.{k}", "is set by the sampler; use the family's line and grids")
 
 
 def _validate_start_and_motion(bad: Complain, key: str, f: Family) -> None:
