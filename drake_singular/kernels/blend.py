@@ -10,7 +10,7 @@ import numpy as np
 from numba import njit
 
 from drake_singular.kernels.lapack import qr_q
-from drake_singular.kernels.layout import SF_DIR, SF_KIND, SF_TYPE
+from drake_singular.kernels.layout import DIRECTION_RCOND, SF_DIR, SF_KIND, SF_TYPE
 from drake_singular.kernels.opspace import prioritized_torques
 
 
@@ -193,7 +193,7 @@ def _subset_torques(
         else:
             xt[row : row + m] = st_x[i, :m]
             jt[row : row + m] = 0.0
-            rconds[1 + a] = 1e-6
+            rconds[1 + a] = DIRECTION_RCOND
         row += m
         starts[2 + a] = row
     Jt[row : row + n] = np.eye(n)

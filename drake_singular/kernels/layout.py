@@ -12,6 +12,12 @@ sliced by :func:`out_size`'s offsets.
 """
 
 # sf columns
+#: Relative cut-off of a Type 2 direction task's J_c A⁻¹ Nᵀ J_cᵀ (its eigenvalues below
+#: this × max(w_max, 1) are dropped): a direction the null space can turn c along only
+#: with 1000× the effort of the best one is treated as unreachable, not pushed at a gain
+#: of up to 1/cut-off (laws.chang_khatib uses the same value; see BUILD_NOTES).
+DIRECTION_RCOND = 1e-3
+
 SF_MEAS = 0  # sᵢ (m or dimensionless)
 SF_EPS = 1  # εᵢ
 SF_KIND = 2  # 0 rotational, 1 translational

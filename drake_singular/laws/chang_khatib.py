@@ -27,6 +27,7 @@ from typing import Any
 
 import numpy as np
 
+from drake_singular.kernels.layout import DIRECTION_RCOND
 from drake_singular.laws.base import (
     DesiredMotion,
     LawSetup,
@@ -275,7 +276,7 @@ def _type2_task(
     assert Jc is not None, "a Type 2 singularity has a direction Jacobian"
     err = target - (c @ target) * c  # ⟂ c, magnitude sin(angle to target)
     cdd = gains.kp_direction * err - gains.kd_direction * (Jc @ v)
-    return Task(Jc, cdd, np.zeros(3), rcond=1e-6), target, alpha, d_perp
+    return Task(Jc, cdd, np.zeros(3), rcond=DIRECTION_RCOND), target, alpha, d_perp
 
 
 def _fade_type2(

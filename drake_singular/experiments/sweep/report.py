@@ -112,6 +112,11 @@ def _fmt(x, digits=3) -> str:
     return f"{x:.{digits}g}"
 
 
+def _label(singularity: str, type_: object) -> str:
+    """``elbow (Type 1)``; just the name for a joint-line family (its type is the model's)."""
+    return f"{singularity} (Type {type_})" if type_ else singularity
+
+
 def markdown_report(rows: list[dict], *, source: str = "") -> str:
     """The report as Markdown text: success rates, percentile tables, missed criteria
     and the errors (the first 20), per controller × singularity."""
@@ -121,7 +126,7 @@ def markdown_report(rows: list[dict], *, source: str = "") -> str:
     ctrls, sings = _controllers(rows), _singularities(rows)
     types = {r["singularity"]: r.get("singularity_type") for r in rows}
     specs = sorted({str(r.get("spec")) for r in rows})
-    head = [f"{s} (Type {types[s]})" for s in sings] + ["all"]
+    head = [_label(s, types[s]) for s in sings] + ["all"]
     lines = [
         f"# Sweep report: {', '.join(specs)}",
         "",
@@ -275,7 +280,7 @@ def plot_success_vs_distance(rows: list[dict], path: str | Path) -> Path:
                 x, y, _ = zip(*pts, strict=True)
                 marker, colour = style[c]
                 ax.plot(x, np.asarray(y) * 100, marker=marker, color=colour, label=c)
-        ax.set_title(f"{s} (Type {types[s]})")
+        ax.set_title(_label(s, types[s]))
         ax.set_xlabel(f"start distance |s_{s}(q0)|{MEASURE_UNITS.get(s, '')}")
         ax.set_ylim(-5, 105)
         ax.grid(True, alpha=0.3)
