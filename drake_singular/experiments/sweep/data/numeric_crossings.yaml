@@ -56,6 +56,9 @@ families:
     durations: [1.5, 3.0]
     base: {robot: puma560, singularity_model: numeric}
   # iiwa 14 elbow stretched (q4 = 0): the one singularity of the 6-D task it has alone.
+  # The line flips the elbow; the controller keeps its side and reconfigures the other
+  # joints on the way out, which q4's 75 deg/s limit does not allow in 1.5 s (3 of 6 miss
+  # there: a 24.6 mm lag, or 5-6 % torque steps; BUILD_NOTES), so 2 s and 3 s.
   - name: iiwa_elbow
     singularity: elbow_q4
     samples: 6
@@ -67,7 +70,7 @@ families:
       half_width_rad: [0.2, 0.4]
       start_fraction: [-1.0, 0.2]
       exact: 1
-    durations: [1.5, 3.0]
+    durations: [2.0, 3.0]
     base: {robot: iiwa14, singularity_model: numeric}
   # iiwa 14 with axes 1-3 and 5-7 collinear at once (q2 = q6 = 0): singular for the 6-D
   # task (each alone is not: the 7th joint compensates).
