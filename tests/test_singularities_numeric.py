@@ -122,12 +122,24 @@ def test_generic_derivatives_match_differences_and_the_svd_formula(puma):
 @pytest.mark.parametrize("q2", [0.0, math.pi])
 @pytest.mark.parametrize("q3", [-2.0, -0.5, 0.7, 2.5])
 def test_generic_3r_straight_and_folded_rotational_singularity(planar_3r, q2, q3):
+    """Joints 1-3 collinear: the lost wrench is a force along that line, seen at the tip
+    as the rotation about z. Straight (q2 = 0, joint 3 on the outer circle of radius
+    l1 + l2) it is Type 1; folded (q2 = π, joint 3 on the inner circle of radius
+    |l1 − l2| = 0.1 m) the null motion turns the force line at ≈ 0.66 rad/rad against a
+    reach of ≈ 0.03: Type 2, as the PUMA's overhead lock (the inner cylinder of radius
+    d3). The z axis itself never turns in the plane (direction_turn = 0)."""
     q = np.array([0.3, q2, q3])
     G = {g.name: g for g in generic(planar_3r, q)}
     rot = G["rot0"]
     assert rot.measure <= 1e-12 and rot.active
     assert np.allclose(rot.direction, [0, 0, 1, 0, 0, 0])
-    assert rot.type == 1 and rot.kind == ROTATIONAL
+    assert rot.type == (1 if q2 == 0.0 else 2) and rot.kind == ROTATIONAL
+    tc = planar_3r.generic.type_coefficients(planar_3r.plant, planar_3r.set(q))["rot0"]
+    assert tc.direction_turn == 0.0
+    if q2 == 0.0:
+        assert tc.c2_dimensionless > 5 * tc.turn
+    else:
+        assert tc.turn > 10 * tc.c2_dimensionless
     assert not G["trans0"].active  # the point itself can move in the plane
     assert rank(planar_3r.J(q))[0] == 2
     # det of the (ωz, vx, vy) Jacobian is l1·l2·sin q2: zero for any q3
@@ -156,7 +168,7 @@ def test_generic_3r_rotational_type1_second_order_coefficient(planar_3r):
     assert abs(phi[2] - phi[0]) / (2 * h) <= 1e-6
     assert abs(c2) == pytest.approx(tc.c2, rel=1e-4)
     assert abs(c2) > 0.5  # 0.70 rad/rad²
-    assert tc.turn == 0.0 and tc.type == 1
+    assert tc.direction_turn == 0.0 and tc.type == 1
 
 
 def test_generic_3r_fully_stretched_radial_singularity(planar_3r):

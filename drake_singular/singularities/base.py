@@ -65,6 +65,18 @@ class Singularity:
             (Type 2), or None.
         reach_sign: Type 1: the sign (±1) of the displacement along ``direction`` that
             null-space motion produces (second order), 0 if unknown.
+        coupling: the other block's part of the lost coordinate, or None (= zero): the
+            combination of the task twist that the arm loses is ``axis · V[own block] +
+            coupling · V[other block]`` (W; 1/m for a rotational direction, m for a
+            translational one). None when ``direction`` alone is lost (the analytic
+            models; the numeric model's translational directions, whose hold space is
+            the point's). A rotational direction of the numeric model whose lost wrench
+            is a force off the operational point (an offset wrist) has one: there the
+            rotation about ``axis`` is not lost, only its combination with the point's
+            motion along the force.
+        hold_jacobian: Type 2: the part of ``direction_jacobian`` that internal motion
+            (the null space of the reduced Jacobian) produces, ∂c/∂q · N Nᵀ (3×n), or
+            None (then the law holds c with ``direction_jacobian``).
     """
 
     name: str
@@ -78,6 +90,8 @@ class Singularity:
     measure_bias: float = 0.0
     turn_axis: np.ndarray | None = None
     reach_sign: float = 0.0
+    coupling: np.ndarray | None = None
+    hold_jacobian: np.ndarray | None = None
 
     @property
     def active(self) -> bool:

@@ -2,8 +2,9 @@
 
 Plain functions on stacks of task Jacobians (K configurations × m task rows × n joints,
 rows in m/s or rad/s per rad/s): the block SVDs, the hold space at an exact
-translational singularity, the continuation of a singular vector over the stack, and
-the numbers of the Type test. The rules are stated in ``numeric``'s docstring.
+translational singularity, the continuation of a singular vector over the stack, the
+lost wrench of a rotational direction, and the numbers of the Type test. The rules are
+stated in ``numeric``'s docstring.
 """
 
 from __future__ import annotations
@@ -54,6 +55,21 @@ class TypeNumbers(NamedTuple):
     c2: float  # m/rad² (translational) or rad/rad² (rotational)
     turn_axis: np.ndarray | None  # unit axis (W) the null motion turns the direction about
     reach_sign: float  # sign of the second-order displacement along u, 0 if none
+
+
+class LostWrench(NamedTuple):
+    """What a rotational direction u loses, as a wrench (see :func:`lost_wrench`)."""
+
+    coupling: np.ndarray  # k in W (1/m): the lost coordinate is u·ω + k·v
+    share: float  # the rotational part's share of the unit lost wrench in [L·ω; v], (0, 1]
+    force_turn: float  # rad/rad: how fast the null motion turns the force direction k/|k|
+    exact: bool  # False near a translational singularity: share 1, no force turn
+    force: np.ndarray | None = None  # k (block coordinates, exact pseudo-inverse)
+    force_jacobian: np.ndarray | None = None  # ∂k/∂q (m_t × n)
+
+
+#: Classified: (singularity, turn, c2, c2 dimensionless, direction's own turn, force share).
+Classified = tuple[Singularity, float, float, float, float, float]
 
 
 def cross_columns(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -261,6 +277,79 @@ def _task_vector(c: Candidate, m: int, idx: tuple[list[int], list[int]]) -> np.n
     return t
 
 
+def tapered_inverse_gains(S: np.ndarray, eps: float) -> np.ndarray:
+    """1/σ for σ ≥ eps, C¹ down to 0 at σ = 0 below it (σ/eps²·(3 − 2σ/eps)): the gains of
+    a pseudo-inverse whose directions inside the translational neighbourhood carry no
+    coupling (they are singular directions of their own)."""
+    x = S / eps
+    return np.where(x >= 1.0, 1.0 / np.maximum(S, 1e-300), x * (3.0 - 2.0 * x) / eps)
+
+
+def lost_wrench(
+    J: np.ndarray,
+    dJ: np.ndarray,
+    c: Candidate,
+    N: np.ndarray,
+    T_t: np.ndarray,
+    idx: tuple[list[int], list[int]],
+    L: float,
+    eps_t: float,
+) -> LostWrench:
+    """The lost wrench of a rotational candidate c (its rotational part u, block
+    coordinates) when the task has translational rows.
+
+    The left combination of J with rotational part u that is closest to losing rank is
+    y = [u; k], k = −(J_v⁺)ᵀ J_ωᵀ u (yᵀJ = uᵀJ_ω P_v = σ wᵀ): k·v is the part of the
+    lost coordinate carried by the point's velocity. With k ≠ 0 the lost wrench is (for
+    an offset wrist, exactly) a force along k through a line off the operational point
+    at 1/|k| from it, and only its moment u is seen in the rotational block. In the
+    scaled metric [L·ω; v] its unit vector has the rotational share
+    ``share`` = 1/√(1 + L²|k|²). ``force_turn`` = ‖∂(k/|k|)/∂q · N‖ (N: the null space
+    of the reduced Jacobian) is how fast null motion turns the force's direction;
+    ∂k/∂q in closed form from dJ and c.du.
+
+    ``coupling`` uses the pseudo-inverse with gains tapered below ε_t
+    (:func:`tapered_inverse_gains`), so it is continuous; where a singular value of
+    J_v is below ε_t (a translational singularity's neighbourhood) ``exact`` is False,
+    ``share`` 1 and ``force_turn`` 0 (the Type test then uses u alone, as without
+    translational rows).
+    """
+    tr, ro = idx
+    Jv, Jw = J[tr], J[ro]
+    g = Jw.T @ c.u  # n
+    Uv, Sv, Vvt = np.linalg.svd(Jv, full_matrices=False)
+    k_taper = -Uv @ (tapered_inverse_gains(Sv, eps_t) * (Vvt @ g))
+    coupling = T_t @ k_taper
+    if Sv[-1] < eps_t:
+        return LostWrench(coupling, 1.0, 0.0, False)
+    G = (Uv / Sv**2) @ Uv.T  # (J_v J_vᵀ)⁻¹
+    k = -G @ (Jv @ g)
+    nk = float(np.linalg.norm(k))
+    share = 1.0 / np.sqrt(1.0 + (L * nk) ** 2)
+    if nk == 0.0:
+        return LostWrench(coupling, share, 0.0, True, k)
+    # ∂_j k = G (J_v'ʲ p + J_v J_v'ʲᵀ h − J_v'ʲ g − J_v ∂_j g), h = −k, p = J_vᵀ h,
+    # ∂_j g = J_ω'ʲᵀ u + J_ωᵀ ∂_j u
+    dJv, dJw = dJ[:, tr, :], dJ[:, ro, :]
+    du_blk = _block_du(c)
+    dg = np.einsum("jrn,r->jn", dJw, c.u) + (Jw.T @ du_blk).T  # n_j × n
+    h = -k
+    p = Jv.T @ h
+    A = np.einsum("jtn,n->jt", dJv, p - g) + np.einsum("jtn,t->jn", dJv, h) @ Jv.T
+    dK = ((A - dg @ Jv.T) @ G).T  # m_t × n_j
+    f = k / nk
+    dF = (dK - np.outer(f, f @ dK)) / nk
+    force_turn = float(np.linalg.svd(dF @ N, compute_uv=False)[0]) if N.shape[1] else 0.0
+    return LostWrench(coupling, share, force_turn, True, k, dK)
+
+
+def _block_du(c: Candidate) -> np.ndarray:
+    """∂u/∂q in block coordinates (c.du is the 3-D axis's; the block map has
+    orthonormal columns)."""
+    T = c.B[:3] if c.kind != TRANSLATIONAL else c.B[3:]
+    return T.T @ c.du
+
+
 def classify(
     J: np.ndarray,
     dJ: np.ndarray,
@@ -269,10 +358,23 @@ def classify(
     L: float,
     idx: tuple[list[int], list[int]],
     tol: float,
-) -> list[tuple[Singularity, float, float, float]]:
-    """The Type test of each candidate against the other active ones (σ < ε): Type 1 if
-    c2/L (translational, L in m) or c2 (rotational) exceeds max(turn, tol), else Type 2.
-    Returns (singularity, turn, c2, c2 dimensionless) per candidate."""
+    *,
+    eps_t: float,
+    T_t: np.ndarray,
+) -> list[Classified]:
+    """The Type test of each candidate against the other active ones (σ < ε).
+
+    The numbers are those of the lost wrench, so that a singularity has one Type
+    whatever the operational point: translational candidates (their coordinate u·v is
+    lost by itself) compare c̃2 = c2/L with the direction's turn; a rotational one with
+    a lost wrench (:func:`lost_wrench`) compares c̃2 = c2·share (the reach along the
+    unit lost wrench, L-scaled) with turn = w·force_turn + (1 − w)·turn_u, w = 1 −
+    share² the force's share: for a force off the operational point the moment
+    direction u turns with the lever, which says nothing about the singularity. Type 1
+    if c̃2 > max(turn, tol), else Type 2. Also sets each direction's ``coupling``
+    (rotational, translational rows present) and, for Type 2, ``hold_jacobian`` =
+    ∂c/∂q N Nᵀ. Returns :data:`Classified` per candidate.
+    """
     results = []
     cache: dict[tuple[str, ...], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
     m = J.shape[0]
@@ -282,9 +384,21 @@ def classify(
         if key not in cache:
             D = np.column_stack([_task_vector(g, m, idx) for g in [c] + others])
             cache[key] = reduced_null_space(J, dJ, D)
+        N = cache[key][0]
         tn = type_numbers(J, c, _task_vector(c, m, idx), cache[key])
-        c2d = tn.c2 / L if c.kind == TRANSLATIONAL else tn.c2
-        typ = 1 if c2d > max(tn.turn, tol) else 2
+        coupling, share, turn = None, 1.0, tn.turn
+        if c.kind == TRANSLATIONAL:
+            c2d = tn.c2 / L
+        else:
+            c2d = tn.c2
+            if idx[0]:
+                lw = lost_wrench(J, dJ, c, N, T_t, idx, L, eps_t)
+                coupling, share = lw.coupling, lw.share
+                if lw.exact:
+                    c2d = tn.c2 * share
+                    w = 1.0 - share**2
+                    turn = w * lw.force_turn + (1.0 - w) * tn.turn
+        typ = 1 if c2d > max(turn, tol) else 2
         singularity = Singularity(
             name=c.name,
             type=typ,
@@ -297,6 +411,8 @@ def classify(
             measure_bias=c.bias,
             turn_axis=tn.turn_axis if typ == 2 else None,
             reach_sign=tn.reach_sign if typ == 1 else 0.0,
+            coupling=coupling,
+            hold_jacobian=(c.du @ N) @ N.T if typ == 2 else None,
         )
-        results.append((singularity, tn.turn, tn.c2, c2d))
+        results.append((singularity, turn, tn.c2, c2d, tn.turn, 1.0 - share**2))
     return results

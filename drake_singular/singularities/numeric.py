@@ -26,8 +26,15 @@ Type (paper section 4): with N the null space of the reduced Jacobian, ``turn`` 
 ‖(∂u/∂q) N‖ (rad/rad) and ``c2`` = the largest |eigenvalue| of the second derivative of
 the coordinate along u over null-space curves that hold the other task coordinates
 (m/rad² or rad/rad²); Type 1 if c2/L (translational; L the characteristic length, m)
-or c2 (rotational) exceeds max(turn, :data:`TYPE_TOL`), else Type 2. The derivation,
-the measured table and the costs are in BUILD_NOTES.md ("The numeric singularity model").
+or c2 (rotational) exceeds max(turn, :data:`TYPE_TOL`), else Type 2 — taken on the lost
+wrench, so that it does not depend on the operational point: a rotational direction u
+loses only u·ω + k·v, k = −(J_v⁺)ᵀJ_ωᵀu (reported as ``coupling``); with k ≠ 0 (an
+offset wrist: a force 1/|k| off Ep) its reach counts as c2·share, share =
+1/√(1 + L²|k|²), and its turn as w·‖∂(k/|k|)/∂q N‖ + (1 − w)·turn, w = 1 − share²
+(:func:`.blocks.lost_wrench`; not inside a translational neighbourhood, where u alone is
+used). A Type 2 direction also reports ``hold_jacobian`` = ∂c/∂q N Nᵀ, the turning that
+internal motion causes. The derivation, the measured table and the costs are in
+BUILD_NOTES.md ("The numeric singularity model", "UR-type shoulder").
 """
 
 from __future__ import annotations
@@ -110,12 +117,14 @@ DERIVATIVES = ("closed_form", "finite_difference")
 class TypeCoefficients(NamedTuple):
     """The numbers of the Type test of one reported singularity."""
 
-    turn: float  # rad of the direction per rad of unit null motion
-    c2: float  # m/rad² (translational) or rad/rad² (rotational)
-    c2_dimensionless: float  # c2/L (translational) or c2
+    turn: float  # rad/rad of unit null motion: the lost wrench's turn (compared)
+    c2: float  # m/rad² (translational) or rad/rad² (rotational), along the direction
+    c2_dimensionless: float  # c2/L (translational) or c2·share (rotational): compared
     type: int  # 1 or 2
     measure: float  # σ (m, or dimensionless)
     kind: Kind
+    direction_turn: float = 0.0  # rad/rad: the reported direction's own turn
+    force_share: float = 0.0  # w = 1 − share²: the force's share of the lost wrench
 
 
 class _Evaluation(NamedTuple):
@@ -123,6 +132,8 @@ class _Evaluation(NamedTuple):
     turn: float
     c2: float
     c2_dimensionless: float
+    direction_turn: float
+    force_share: float
 
 
 class GenericSingularities(SingularityModel):
@@ -224,6 +235,7 @@ class GenericSingularities(SingularityModel):
         k_t = check_count("num_translational", num_translational, m_t)
         k_r = check_count("num_rotational", num_rotational, m_r)
         self._k = {TRANSLATIONAL: k_t, ROTATIONAL: k_r}
+        self._eps_t = eps_t
         self.names = tuple(f"trans{i}" for i in range(k_t)) + tuple(f"rot{i}" for i in range(k_r))
         self.epsilons = {name: eps_t if name.startswith("trans") else eps_r for name in self.names}
 
@@ -295,6 +307,8 @@ class GenericSingularities(SingularityModel):
                 type=s.type,
                 measure=s.measure,
                 kind=s.kind,
+                direction_turn=r.direction_turn,
+                force_share=r.force_share,
             )
         return out
 
@@ -404,4 +418,10 @@ class GenericSingularities(SingularityModel):
     def _classify(self, J: np.ndarray, dJ: np.ndarray, found: list[Candidate]) -> list[_Evaluation]:
         """The Type test of each candidate against the other active ones."""
         L, idx = self.characteristic_length, (self._trans, self._rot)
-        return [_Evaluation(*r) for r in classify(J, dJ, found, self.epsilons, L, idx, TYPE_TOL)]
+        T_t = self._maps[TRANSLATIONAL][1]
+        return [
+            _Evaluation(*r)
+            for r in classify(
+                J, dJ, found, self.epsilons, L, idx, TYPE_TOL, eps_t=self._eps_t, T_t=T_t
+            )
+        ]
