@@ -36,6 +36,7 @@ from drake_singular.laws.base import (
 )
 from drake_singular.laws.targets import (
     blend_weight,
+    lost_rate,
     signed_type1_target,
     type1_rate_targets,
     type2_target,
@@ -225,11 +226,17 @@ def _type2_task(
     # Only the *commanded* motion (the trajectory's twist) turns c: an error
     # along c alone would make c chase its own error with large internal
     # motions, which holding c is there to prevent (§4.1).
+    c = s.axis
+    if s.coupling is not None:
+        # The demand along c is the lost coordinate's: with a coupling the rotation
+        # (translation) along c that goes with the other block's motion is not lost.
+        demand = demand + (lost_rate(s, V_desired) - float(c @ demand)) * c
     target, alpha, d_perp = type2_target(
         s, held, demand, turn_speed, gains.max_turn_rate * config.dt
     )
-    c = s.axis
-    Jc = s.direction_jacobian
+    # Hold c against internal motion (the model's hold_jacobian: the part of ∂c/∂q in
+    # the null space of the reduced Jacobian), else against all of it.
+    Jc = s.hold_jacobian if s.hold_jacobian is not None else s.direction_jacobian
     assert Jc is not None, "a Type 2 singularity has a direction Jacobian"
     err = target - (c @ target) * c  # ⟂ c, magnitude sin(angle to target)
     cdd = gains.kp_direction * err - gains.kd_direction * (Jc @ v)
@@ -254,16 +261,22 @@ def _fade_type2(
     orthogonal to c) is withheld too (only damping stays): executing it rotates q5 and
     leaves the lock before c is orthogonal, with an error only the lost direction can
     correct. A translational c (overhead) leaves its lock by the in-plane motion itself,
-    and withholding it only adds lag (see BUILD_NOTES).
+    and withholding it only adds lag (see BUILD_NOTES). With a coupling (numeric model,
+    offset wrist) "along c" means along the lost coordinate (``lost_rate``): the rest of
+    c's component of F* is reachable through the coupling and stays.
     """
     blk = slice(0, 3) if s.kind == ROTATIONAL else slice(3, 6)
     kd = Kd[blk][0]
     damp = -kd * V[blk]
     withhold = weight * alpha if s.kind == ROTATIONAL else 0.0
-    for axis_, amount in ((s.axis, weight), (d_perp, withhold)):
+    for lost, axis_, amount in ((True, s.axis, weight), (False, d_perp, withhold)):
         if axis_ is None or amount == 0.0:
             continue
-        along = (Fstar[blk] - damp) @ axis_
+        if lost and s.coupling is not None:
+            # fade the lost coordinate's part of F* (damping excluded), not c's
+            along = lost_rate(s, Fstar + Kd * V)
+        else:
+            along = (Fstar[blk] - damp) @ axis_
         fade[blk] -= amount * along * axis_
 
 

@@ -11,6 +11,19 @@ import numpy as np
 from drake_singular.singularities import ROTATIONAL, Singularity
 
 
+def lost_rate(s: Singularity, x: np.ndarray) -> float:
+    """The rate of the coordinate singularity ``s`` loses in the twist-like 6-vector x
+    ``[ω; v]`` (a velocity, an acceleration, F*): ``axis · x[own block]``, plus
+    ``coupling · x[other block]`` when the model gives a coupling (the lost combination
+    of an offset-wrist arm's rotational direction, see
+    :attr:`~drake_singular.singularities.Singularity.coupling`)."""
+    own, other = (slice(0, 3), slice(3, 6)) if s.kind == ROTATIONAL else (slice(3, 6), slice(0, 3))
+    rate = float(s.axis @ x[own])
+    if s.coupling is not None:
+        rate += float(s.coupling @ x[other])
+    return rate
+
+
 def blend_weight(measure: float, epsilon: float, beta: float) -> float:
     """0 for |s| ≥ ε, 1 for |s| ≤ βε, C¹ smoothstep between."""
     x = (epsilon - abs(measure)) / ((1.0 - beta) * epsilon)
@@ -83,10 +96,14 @@ def type1_rate_targets(
     The demanded motion along the direction (commanded twist plus the saturated error
     term) either points where null-space motion can take the operational point
     (``reach_sign``): leave the singularity at a rate that grows with the demand, up to
-    ``max_measure_rate``; or beyond it: drive sᵢ to 0. With no demand, hold sᵢ.
+    ``max_measure_rate``; or beyond it: drive sᵢ to 0. With no demand, hold sᵢ. With
+    a coupling the demand is the lost coordinate's (:func:`lost_rate`).
     """
-    blk = slice(0, 3) if s.kind == ROTATIONAL else slice(3, 6)
-    demand = float(s.axis @ (V_desired[blk] + catchup[blk]))
+    if s.coupling is None:
+        blk = slice(0, 3) if s.kind == ROTATIONAL else slice(3, 6)
+        demand = float(s.axis @ (V_desired[blk] + catchup[blk]))
+    else:
+        demand = lost_rate(s, V_desired + catchup)
     m = abs(s.measure)
     ref = 0.05  # m/s or rad/s: the demand at which the full exit rate is used
     x = min(abs(demand) / ref, 1.0)
