@@ -294,6 +294,7 @@ def lost_wrench(
     idx: tuple[list[int], list[int]],
     L: float,
     eps_t: float,
+    svd_v: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
 ) -> LostWrench:
     """The lost wrench of a rotational candidate c (its rotational part u, block
     coordinates) when the task has translational rows.
@@ -312,12 +313,12 @@ def lost_wrench(
     (:func:`tapered_inverse_gains`), so it is continuous; where a singular value of
     J_v is below ε_t (a translational singularity's neighbourhood) ``exact`` is False,
     ``share`` 1 and ``force_turn`` 0 (the Type test then uses u alone, as without
-    translational rows).
+    translational rows). ``svd_v``: the thin SVD of J_v if the caller has it.
     """
     tr, ro = idx
     Jv, Jw = J[tr], J[ro]
     g = Jw.T @ c.u  # n
-    Uv, Sv, Vvt = np.linalg.svd(Jv, full_matrices=False)
+    Uv, Sv, Vvt = np.linalg.svd(Jv, full_matrices=False) if svd_v is None else svd_v
     k_taper = -Uv @ (tapered_inverse_gains(Sv, eps_t) * (Vvt @ g))
     coupling = T_t @ k_taper
     if Sv[-1] < eps_t:
@@ -378,6 +379,7 @@ def classify(
     results = []
     cache: dict[tuple[str, ...], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
     m = J.shape[0]
+    svd_v = None
     for c in found:
         others = [g for g in found if g is not c and g.sigma < epsilons[g.name]]
         key = tuple(sorted([c.name] + [g.name for g in others]))
@@ -392,7 +394,9 @@ def classify(
         else:
             c2d = tn.c2
             if idx[0]:
-                lw = lost_wrench(J, dJ, c, N, T_t, idx, L, eps_t)
+                if svd_v is None:
+                    svd_v = np.linalg.svd(J[idx[0]], full_matrices=False)
+                lw = lost_wrench(J, dJ, c, N, T_t, idx, L, eps_t, svd_v)
                 coupling, share = lw.coupling, lw.share
                 if lw.exact:
                     c2d = tn.c2 * share
