@@ -46,19 +46,18 @@ def test_lost_rate_is_the_block_component_plus_the_coupling(kind):
     )
 
 
-def test_type1_rate_target_reads_the_lost_coordinate():
-    """A commanded rotation about the axis that the coupling makes feasible (its lost rate
-    is 0) is no demand: hold the measure. Without the coupling it read as one and the
-    measure left the lock (the bounce of the UR shoulder at the flange)."""
+def test_type1_rate_target_reads_its_own_block_even_with_a_coupling():
+    """The Type 1 exit rate reads the direction's own block, coupling or not: the lost
+    coordinate's rate would multiply the position catch-up by the coupling (up to 9/m) in
+    the exit decision (a limit cycle on the iiwa's elbow lines; BUILD_NOTES)."""
     V_d = np.array([0.0, 0.0, 0.3, 0.0, -0.03, 0.0])  # ω_z 0.3 rad/s, v_y −0.03 m/s
     k = np.array([0.0, 10.0, 0.0])  # 1/m: the force line 0.1 m away
     s = _sing(ROTATIONAL, [0.0, 0.0, 1.0])
     assert lost_rate(dataclasses.replace(s, coupling=k), V_d) == pytest.approx(0.0)
     z = np.zeros(6)
-    leave = type1_rate_targets(s, V_d, z, GAINS, 1e-3)
-    hold = type1_rate_targets(dataclasses.replace(s, coupling=k), V_d, z, GAINS, 1e-3)
-    assert leave[1] > 0.0 and leave[0] > s.measure
-    assert hold == (s.measure, 0.0, 0.0)
+    plain = type1_rate_targets(s, V_d, z, GAINS, 1e-3)
+    coupled = type1_rate_targets(dataclasses.replace(s, coupling=k), V_d, z, GAINS, 1e-3)
+    assert plain == coupled and plain[1] > 0.0
 
 
 @pytest.fixture(scope="module")

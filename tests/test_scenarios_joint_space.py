@@ -111,3 +111,21 @@ def test_a_fast_command_is_slowed_to_the_joint_speed_bound():
     assert on["max_joint_speed_rad_s"] <= 3.0  # rad/s: the PUMA's default bound
     assert on["final_position_error_m"] < 1e-3
     assert on["max_torque_ratio"] <= 1.0
+
+
+def test_iiwa_fast_stretch_comes_back_on_its_side():
+    """The numeric model's elbow measure is a singular value (≥ 0): the law remembers the
+    side (sided_singularities), so stretched in 2 s and brought back the elbow returns on
+    its own side (it flipped to q4 = +0.75 rad and ended 266 mm off before)."""
+    sc = dataclasses.replace(
+        load_scenario("iiwa_elbow_stretch"),
+        waypoints=[Waypoint(time=2.0, offset=[0.3146, 0, 0]), Waypoint(time=4.0)],
+        duration=4.5,
+    )
+    r = run_scenario(sc)
+    q4 = r.log["q"][:, 3]
+    assert q4.max() < 0.02  # rad: never across the lock by more than rounding
+    assert q4[-1] == pytest.approx(-1.8, abs=1e-3)
+    assert r.metrics["final_position_error_m"] < 1e-3
+    # the command is faster than q4's 75°/s allows: the velocity limits slow it (a lag)
+    assert r.metrics["max_orthogonal_error_m"] > 0.01

@@ -60,6 +60,7 @@ class TickResult:
     held: np.ndarray  # k×3, Type 2 directions to hold (zeros for Type 1)
     finite: bool = True
     fault: bool = False  # set by the controller when a bad input was replaced
+    sides: np.ndarray | None = None  # k×n remembered sides of unsigned measures, or None
 
 
 class LawSetup(NamedTuple):
@@ -134,6 +135,7 @@ def finish_tick(
     *,
     weights: np.ndarray | None = None,
     held: np.ndarray | None = None,
+    sides: np.ndarray | None = None,
 ) -> TickResult:
     """The TickResult of a torque ``tau`` (gravity included, N·m): never NaN, clipped.
 
@@ -160,6 +162,7 @@ def finish_tick(
         directions=np.array([s.direction for s in sings], dtype=float).reshape(k, 6),
         held=np.zeros((k, 3)) if held is None else held,
         finite=finite,
+        sides=sides,
     )
 
 
@@ -202,12 +205,16 @@ class TorqueLaw(ABC):
             controller's periodic discrete update); False: they stay zero.
         uses_nominal_posture: whether the law reads ``DesiredMotion.q_nominal`` (the
             controller then declares a ``nominal_posture`` input port).
+        uses_sides: whether ``compute`` takes and returns ``sides`` (k×n, the remembered
+            sides of unsigned measures; the controller keeps them as discrete state and
+            calls ``sides_without_torques`` when it can skip the tick).
     """
 
     effort_limits: np.ndarray
     kd_null: float
     uses_held: bool = False
     uses_nominal_posture: bool = False
+    uses_sides: bool = False
 
     @abstractmethod
     def compute(

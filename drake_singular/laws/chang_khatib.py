@@ -20,6 +20,7 @@ model and the desired motion, :func:`singularity_torques` returns the joint torq
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -39,6 +40,7 @@ from drake_singular.laws.joint_space import (
     JointLimits,
     PostureTask,
     VelocityLimits,
+    estimate_weight,
     limit_task,
     limit_weights,
     measure_rate_scale,
@@ -48,6 +50,7 @@ from drake_singular.laws.joint_space import (
 from drake_singular.laws.targets import (
     blend_weight,
     lost_rate,
+    lost_row,
     signed_type1_target,
     type1_rate_targets,
     type2_target,
@@ -106,6 +109,8 @@ class StrategyConfig:
         joint_limits: the top level's position limits (None: none).
         velocity_limits: joint speed limits the commanded motion is scaled to (None: none).
         posture: the lowest level's posture task (None: joint damping there).
+        unsigned_type1: the model's measures are ≥ 0 (the numeric model's singular
+            values): the law remembers each one's side (:func:`sided_singularities`).
     """
 
     gains: ControllerGains = field(default_factory=ControllerGains)
@@ -115,6 +120,7 @@ class StrategyConfig:
     joint_limits: JointLimits | None = None
     velocity_limits: VelocityLimits | None = None
     posture: PostureTask | None = None
+    unsigned_type1: bool = False
 
 
 def singularity_torques(
@@ -129,6 +135,7 @@ def singularity_torques(
     type1_targets: Type1Targets,
     effort_limits: np.ndarray,
     q_nominal: np.ndarray | None = None,
+    sides: np.ndarray | None = None,
 ) -> TickResult:
     """One control tick of the strategy (see the module docstring).
 
@@ -144,6 +151,8 @@ def singularity_torques(
         effort_limits: |τᵢ| limits (N·m), generalized-force order.
         q_nominal: the posture level's nominal posture (rad); needed with
             ``config.posture`` (and ``terms.q`` with any joint-space level).
+        sides: k×n remembered sides of unsigned measures (``config.unsigned_type1``;
+            zeros: not yet known; None: not remembered — each tick takes its gradient's).
     """
     gains = config.gains
     e, catchup = velocity_command(terms, X_desired, gains)
@@ -152,10 +161,11 @@ def singularity_torques(
     if config.velocity_limits is not None:
         removed = [np.eye(6)[r] for r in config.excluded_rows]
         fades = [1.0] * len(removed)
-        for s, w in zip(sings, weights, strict=True):
+        for s in sings:
+            w = estimate_weight(s.measure, s.epsilon, gains.blend)
             if w > 0.0:
-                removed.append(s.direction)
-                fades.append(float(w))
+                removed.append(lost_row(s))
+                fades.append(w)
         # F* = K_v(V_ahead − V): the task velocity the PD drives towards is the command a
         # time constant 1/K_v ahead, V_ahead = V_d + catch-up + A_d/K_v; that is what is
         # held to the joint speed limits, every commanded term scaled alike (speed, not path)
@@ -165,8 +175,11 @@ def singularity_torques(
             V_desired, A_desired, catchup = scale * V_desired, scale * A_desired, scale * catchup
     Fstar = A_desired + Kd * (V_desired + catchup - terms.V_WE)
     desired = DesiredMotion(X_desired, V_desired, A_desired)
+    sided, new_sides = sings, None
+    if config.unsigned_type1 and sides is not None:
+        sided, new_sides = sided_singularities(sings, sides)
     strategy_tasks, new_held, fade = _strategy_tasks(
-        terms, v, sings, weights, Fstar, desired, held, config, type1_targets
+        terms, v, sings, sided, weights, Fstar, desired, held, config, type1_targets
     )
     Fstar = Fstar + fade
     joint = JointLevels(terms.q, v, config, q_nominal)
@@ -182,13 +195,49 @@ def singularity_torques(
         sings,
         weights=weights,
         held=new_held,
+        sides=new_sides,
     )
+
+
+def sided_singularities(
+    sings: Sequence[Singularity], sides: np.ndarray
+) -> tuple[list[Singularity], np.ndarray]:
+    """(signed copies, new sides): an unsigned measure σ ≥ 0 (a singular value) made
+    signed by the side the arm was on.
+
+    ``sides[i]`` is the unit gradient of the signed measure at the last tick (zeros: not
+    known yet; then the current gradient). The sign is that of ∇σ · sides[i]: ∇σ flips
+    when the arm passes through σ = 0, the remembered side does not, so the copy's
+    measure, gradient and bias are continuous through the lock and negative on the other
+    side — and the Type 1 rule (keep the side the arm is on; leaving from the lock, the
+    posture's, +1 by default) brings it back instead of letting it flip (the iiwa's elbow
+    stretched and brought back). The new side is sign · ∇σ/|∇σ|.
+    """
+    out, new = [], np.zeros_like(sides)
+    for i, s in enumerate(sings):
+        g = s.gradient
+        gn = float(np.linalg.norm(g))
+        if gn == 0.0:
+            out.append(s)
+            new[i] = sides[i]
+            continue
+        ref = sides[i]
+        sign = -1.0 if float(g @ ref) < 0.0 else 1.0
+        new[i] = sign * g / gn
+        if sign > 0.0:
+            out.append(s)
+            continue
+        out.append(
+            dataclasses.replace(s, measure=-s.measure, gradient=-g, measure_bias=-s.measure_bias)
+        )
+    return out, new
 
 
 def _strategy_tasks(
     terms: OpSpaceTerms,
     v: np.ndarray,
     sings: Sequence[Singularity],
+    sided: Sequence[Singularity],
     weights: np.ndarray,
     Fstar: np.ndarray,
     desired: DesiredMotion,
@@ -198,7 +247,8 @@ def _strategy_tasks(
 ) -> tuple[dict[int, list[Task]], np.ndarray, np.ndarray]:
     """(tasks, held, fade): the strategy task of each singularity with a positive weight
     (index → its null-space levels), the held directions to store (k×3), and the
-    correction of F* by the Type 2 strategies (6)."""
+    correction of F* by the Type 2 strategies (6). ``sided``: the singularities with
+    their measures signed by side (:func:`sided_singularities`), for the Type 1 tasks."""
     gains = config.gains
     Kd = per_row(gains.kd_orientation, gains.kd_position)
     new_held = np.zeros((len(sings), 3))
@@ -209,8 +259,9 @@ def _strategy_tasks(
             new_held[i] = s.axis if s.type == 2 else 0.0
             continue
         if s.type == 1:
-            target = _type1_target(s, terms, Fstar, desired, Kd, config, type1_targets)
-            tasks[i] = [_type1_task(s, v, target, gains)]
+            t1 = sided[i]
+            target = _type1_target(t1, terms, Fstar, desired, Kd, config, type1_targets)
+            tasks[i] = [_type1_task(t1, v, target, gains)]
         else:
             task, new_held[i], alpha, d_perp = _type2_task(s, held[i], v, desired.V, config)
             tasks[i] = [task]
@@ -493,6 +544,7 @@ class ChangKhatibLaw(TorqueLaw):
         joint_limits: JointLimits | None = None,
         velocity_limits: VelocityLimits | None = None,
         posture: PostureTask | None = None,
+        unsigned_type1: bool = False,
     ):
         self.config = StrategyConfig(
             gains=checked_gains(gains),
@@ -502,7 +554,10 @@ class ChangKhatibLaw(TorqueLaw):
             joint_limits=joint_limits,
             velocity_limits=velocity_limits,
             posture=posture,
+            unsigned_type1=unsigned_type1,
         )
+        #: whether the law remembers the sides of unsigned measures (a k×n state)
+        self.uses_sides = unsigned_type1
         #: whether the law has a posture level (reads DesiredMotion.q_nominal)
         self.uses_nominal_posture = posture is not None
         self.type1_targets: Type1Targets = type1_targets or _no_type1_targets
@@ -522,6 +577,7 @@ class ChangKhatibLaw(TorqueLaw):
             joint_limits=setup.joint_limits,
             velocity_limits=setup.velocity_limits,
             posture=setup.posture,
+            unsigned_type1=not setup.singularities.signed_measures,
         )
 
     @property
@@ -535,6 +591,7 @@ class ChangKhatibLaw(TorqueLaw):
         singularities: Sequence[Singularity],
         desired: DesiredMotion,
         held: np.ndarray,
+        sides: np.ndarray | None = None,
     ) -> TickResult:
         return singularity_torques(
             terms,
@@ -548,7 +605,14 @@ class ChangKhatibLaw(TorqueLaw):
             self.type1_targets,
             self.effort_limits,
             q_nominal=desired.q_nominal,
+            sides=sides,
         )
+
+    def sides_without_torques(
+        self, singularities: Sequence[Singularity], sides: np.ndarray
+    ) -> np.ndarray:
+        """The ``sides`` a tick would return (:func:`sided_singularities`), without torques."""
+        return sided_singularities(singularities, sides)[1]
 
     def held_without_torques(self, singularities: Sequence[Singularity]) -> np.ndarray | None:
         """When no singularity has a positive strategy weight (|sᵢ| ≥ εᵢ for all), the

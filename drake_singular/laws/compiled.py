@@ -33,6 +33,7 @@ from drake_singular.kernels.inputs import check_inputs
 from drake_singular.kernels.joint_space import needs_joint_levels as _needs_joint_levels
 from drake_singular.laws.base import LawSetup
 from drake_singular.laws.chang_khatib import ChangKhatibLaw, ControllerGains
+from drake_singular.laws.joint_space import estimate_weight
 from drake_singular.singularities.puma560 import PUMA560_JOINT_NAMES, Puma560Singularities
 
 # The kernels take Drake's arrays as they come (column-major matrices, strided views), so
@@ -98,6 +99,8 @@ class CompiledChangKhatibLaw(ChangKhatibLaw):
             np.zeros(0) if vel is None else np.array(vel.fraction * vel.limits, dtype=float)
         )
         self.speed_damping = 0.0 if vel is None else float(vel.damping)
+        self.blend = float(g.blend)
+        self.eps = np.array(self.pc[L.PC_EPS : L.PC_EPS + self.k])
         # the Type 1 rate bound of the numpy law binds only if the velocity limits are
         # below max_measure_rate (never with the PUMA's default 3 rad/s)
         self.rate_binds = bool(
@@ -155,10 +158,19 @@ class CompiledChangKhatibLaw(ChangKhatibLaw):
         limits): then the controller runs the numpy law for this tick instead."""
         if self.rate_binds and bool((buf.weights > 0.0).any()):
             return True
+        if self.limit_fraction.shape[0]:
+            est = np.array(
+                [
+                    estimate_weight(m, e, self.blend)
+                    for m, e in zip(buf.measures, self.eps, strict=True)
+                ]
+            )
+        else:
+            est = buf.weights
         return bool(
             needs_joint_levels(
                 q, self.lo_edge, self.hi_edge, J, V_d, A_d, buf.task_error, self.cat_gain,
-                self.cat_max, self.kd_rows, buf.directions, buf.weights, self.limit_fraction,
+                self.cat_max, self.kd_rows, buf.directions, est, self.limit_fraction,
                 self.speed_damping,
             )
         )  # fmt: skip

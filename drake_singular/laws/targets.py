@@ -24,6 +24,19 @@ def lost_rate(s: Singularity, x: np.ndarray) -> float:
     return rate
 
 
+def lost_row(s: Singularity) -> np.ndarray:
+    """The unit 6-vector ℓ (``[ω; v]`` order) with ``lost_rate(s, x) ∝ ℓ · x``: the
+    singularity's ``direction``, or with a coupling the normalized [axis; coupling] in its
+    blocks' order (the row of the task the arm loses)."""
+    if s.coupling is None:
+        return s.direction
+    row = np.zeros(6)
+    own, other = (slice(0, 3), slice(3, 6)) if s.kind == ROTATIONAL else (slice(3, 6), slice(0, 3))
+    row[own] = s.axis
+    row[other] = s.coupling
+    return row / float(np.linalg.norm(row))
+
+
 def blend_weight(measure: float, epsilon: float, beta: float) -> float:
     """0 for |s| ≥ ε, 1 for |s| ≤ βε, C¹ smoothstep between."""
     x = (epsilon - abs(measure)) / ((1.0 - beta) * epsilon)
@@ -96,14 +109,14 @@ def type1_rate_targets(
     The demanded motion along the direction (commanded twist plus the saturated error
     term) either points where null-space motion can take the operational point
     (``reach_sign``): leave the singularity at a rate that grows with the demand, up to
-    ``max_measure_rate``; or beyond it: drive sᵢ to 0. With no demand, hold sᵢ. With
-    a coupling the demand is the lost coordinate's (:func:`lost_rate`).
+    ``max_measure_rate``; or beyond it: drive sᵢ to 0. With no demand, hold sᵢ.
     """
-    if s.coupling is None:
-        blk = slice(0, 3) if s.kind == ROTATIONAL else slice(3, 6)
-        demand = float(s.axis @ (V_desired[blk] + catchup[blk]))
-    else:
-        demand = lost_rate(s, V_desired + catchup)
+    # The demand on the direction's own block, with or without a coupling: the lost
+    # coordinate's rate (coupling · v, up to 9/m on the iiwa's elbow) would feed the
+    # position catch-up into the exit rate ninefold — a limit cycle stepping the torque
+    # by 5-6 % on the iiwa elbow lines (BUILD_NOTES, "numeric_crossings").
+    blk = slice(0, 3) if s.kind == ROTATIONAL else slice(3, 6)
+    demand = float(s.axis @ (V_desired[blk] + catchup[blk]))
     m = abs(s.measure)
     ref = 0.05  # m/s or rad/s: the demand at which the full exit rate is used
     x = min(abs(demand) / ref, 1.0)

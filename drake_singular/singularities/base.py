@@ -128,6 +128,9 @@ class SingularityModel(ABC):
     names: tuple[str, ...] = ()
     epsilons: dict[str, float]  # name -> εᵢ
     _plant: MultibodyPlant | None = None
+    #: True if a measure's sign tells the side of its singularity (the PUMA's factors);
+    #: False for measures ≥ 0 (singular values), whose side the law remembers
+    signed_measures: bool = False
 
     @property
     def plant(self) -> MultibodyPlant | None:

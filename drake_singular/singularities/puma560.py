@@ -97,6 +97,8 @@ class Puma560Singularities(SingularityModel):
         UnknownNameError: an ε names no singularity of the PUMA.
     """
 
+    signed_measures = True
+
     names = PUMA560_SINGULARITIES
     DEFAULT_EPSILONS = {"elbow": 0.04, "overhead": 0.04, "wrist": 0.10}
     _plant: MultibodyPlant

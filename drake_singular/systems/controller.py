@@ -230,6 +230,10 @@ class SingularityController(LeafSystem):
         # Discrete state: the held Type 2 directions (k×3, zeros = not yet held).
         self._held_index = self.DeclareDiscreteState(3 * k)
         self.DeclarePeriodicDiscreteUpdateEvent(control_period, 0.0, self._update_held)
+        self._sides_index = None
+        if self._law.uses_sides:
+            # the remembered sides of unsigned measures (k×n; zeros = not yet known)
+            self._sides_index = self.DeclareDiscreteState(k * self._n)
         self._nominal_port = None
         if self._law.uses_nominal_posture:
             self._nominal_port = self.DeclareVectorInputPort("nominal_posture", self._nq)
@@ -275,9 +279,18 @@ class SingularityController(LeafSystem):
         declare_controller_outputs(self, B, k, self.tick_result, {self._tick.ticket()})
 
     def _nominal_tickets(self) -> set:
-        if self._nominal_port is None:
-            return set()
-        return {self._nominal_port.ticket(), self.discrete_state_ticket(self._start_index)}
+        tickets = set()
+        if self._sides_index is not None:
+            tickets.add(self.discrete_state_ticket(self._sides_index))
+        if self._nominal_port is not None:
+            tickets |= {self._nominal_port.ticket(), self.discrete_state_ticket(self._start_index)}
+        return tickets
+
+    def _sides(self, context: Any) -> np.ndarray | None:
+        if self._sides_index is None:
+            return None
+        value = context.get_discrete_state(self._sides_index).get_value()
+        return np.array(value).reshape(self._k, self._n)
 
     # -- public accessors ---------------------------------------------------------------
     def law(self) -> TorqueLaw:
@@ -353,7 +366,12 @@ class SingularityController(LeafSystem):
         terms = eval_opspace_terms(plant, analysis.plant_context, self._frame_E, self._p)
         q_nominal = self._nominal_posture(context, x) if self._nominal_port is not None else None
         desired = DesiredMotion(X_d, V_d, A_d, q_nominal)
-        holder.result = self._law.compute(terms, v, analysis.result, desired, held)
+        if self._sides_index is None:
+            holder.result = self._law.compute(terms, v, analysis.result, desired, held)
+        else:
+            holder.result = self._law.compute(  # type: ignore[call-arg]
+                terms, v, analysis.result, desired, held, sides=self._sides(context)
+            )
 
     def _nominal_posture(self, context: Any, x: np.ndarray) -> np.ndarray:
         """The posture level's target: the ``nominal_posture`` port if connected (checked
@@ -388,12 +406,18 @@ class SingularityController(LeafSystem):
             held = self._compiled.buffers(context).held
             discrete_state.get_mutable_vector(self._held_index).SetFromVector(held.reshape(-1))
             return
-        held = None
+        held = sides = None
         if self._tick.is_out_of_date(context):
             held = self._held_without_tick(context)
+            if held is not None and self._sides_index is not None:
+                sings = self._analysis.Eval(context).result
+                sides = self._law.sides_without_torques(sings, self._sides(context))  # type: ignore[attr-defined]
         if held is None:
-            held = self.tick_result(context).held
+            result = self.tick_result(context)
+            held, sides = result.held, result.sides
         discrete_state.get_mutable_vector(self._held_index).SetFromVector(held.reshape(-1))
+        if self._sides_index is not None and sides is not None:
+            discrete_state.get_mutable_vector(self._sides_index).SetFromVector(sides.reshape(-1))
 
     def _held_without_tick(self, context: Any) -> np.ndarray | None:
         """The tick's ``held`` output without computing its torque, if the law can tell it
