@@ -289,3 +289,15 @@ def test_compiled_tick_hands_limit_and_speed_ticks_to_the_numpy_law(puma_plant):
             a, b = pair.assert_equal(x, X, V, np.zeros(6), np.zeros((3, 3)))
             cases += 1
     assert cases == 6
+
+
+def test_compiled_estimate_weights_equal_the_numpy_ones():
+    from drake_singular.kernels.joint_space import estimate_weights
+    from drake_singular.laws.joint_space import estimate_weight
+
+    m = np.linspace(-0.3, 0.3, 601)
+    eps = np.full(m.shape, 0.07)
+    got = estimate_weights(m, eps, np.empty(m.shape))
+    want = np.array([estimate_weight(x, 0.07) for x in m])
+    assert np.allclose(got, want, atol=1e-15)
+    assert want[np.abs(m) <= 0.07].min() == 1.0 and want[np.abs(m) >= 0.14].max() == 0.0

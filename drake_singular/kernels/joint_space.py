@@ -49,12 +49,29 @@ def command_speed_ratio(J, V_command, directions, weights, limit_fraction, dampi
 
 
 @njit(cache=True, error_model="numpy")
+def estimate_weights(measures, eps, out):
+    """``laws.joint_space.estimate_weight`` of each measure into ``out``: the C¹
+    smoothstep from 0 at |s| = 2ε to 1 at |s| = ε (blend_weight(s, 2ε, 0.5))."""
+    for i in range(measures.shape[0]):
+        x = (2.0 * eps[i] - abs(measures[i])) / (0.5 * 2.0 * eps[i])
+        if x <= 0.0:
+            out[i] = 0.0
+        elif x >= 1.0:
+            out[i] = 1.0
+        else:
+            out[i] = x * x * (3.0 - 2.0 * x)
+    return out
+
+
+@njit(cache=True, error_model="numpy")
 def needs_joint_levels(q, lo_edge, hi_edge, J, V_d, A_d, e, cat_gain, cat_max, kd, dirs,
-                       weights, limit_fraction, damping):  # fmt: skip
+                       measures, eps, limit_fraction, damping):  # fmt: skip
     """True if a joint is inside its limit buffer (q < lo_edge or q > hi_edge; ±inf edges
     where off) or the command a time constant ahead, V_d + sat(cat_gain·e) + A_d/kd (the
     catch-up saturated per block at cat_max = (angular, linear)), implies joint rates
-    beyond ``limit_fraction`` (an empty ``limit_fraction``: no velocity limits)."""
+    beyond ``limit_fraction`` (an empty ``limit_fraction``: no velocity limits), the
+    directions of the singularities of ``measures`` (with their ``eps``) left out of the
+    estimate by :func:`estimate_weights`."""
     for i in range(q.shape[0]):
         if q[i] < lo_edge[i] or q[i] > hi_edge[i]:
             return True
@@ -69,4 +86,5 @@ def needs_joint_levels(q, lo_edge, hi_edge, J, V_d, A_d, e, cat_gain, cat_max, k
         V[3 * b : 3 * b + 3] = V_d[3 * b : 3 * b + 3] + c
     for i in range(6):
         V[i] = V[i] + A_d[i] / kd[i]
+    weights = estimate_weights(measures, eps, np.empty(measures.shape[0]))
     return command_speed_ratio(J, V, dirs, weights, limit_fraction, damping) > 1.0

@@ -162,7 +162,7 @@ def singularity_torques(
         removed = [np.eye(6)[r] for r in config.excluded_rows]
         fades = [1.0] * len(removed)
         for s in sings:
-            w = estimate_weight(s.measure, s.epsilon, gains.blend)
+            w = estimate_weight(s.measure, s.epsilon)
             if w > 0.0:
                 removed.append(lost_row(s))
                 fades.append(w)

@@ -33,7 +33,6 @@ from drake_singular.kernels.inputs import check_inputs
 from drake_singular.kernels.joint_space import needs_joint_levels as _needs_joint_levels
 from drake_singular.laws.base import LawSetup
 from drake_singular.laws.chang_khatib import ChangKhatibLaw, ControllerGains
-from drake_singular.laws.joint_space import estimate_weight
 from drake_singular.singularities.puma560 import PUMA560_JOINT_NAMES, Puma560Singularities
 
 # The kernels take Drake's arrays as they come (column-major matrices, strided views), so
@@ -99,7 +98,6 @@ class CompiledChangKhatibLaw(ChangKhatibLaw):
             np.zeros(0) if vel is None else np.array(vel.fraction * vel.limits, dtype=float)
         )
         self.speed_damping = 0.0 if vel is None else float(vel.damping)
-        self.blend = float(g.blend)
         self.eps = np.array(self.pc[L.PC_EPS : L.PC_EPS + self.k])
         # the Type 1 rate bound of the numpy law binds only if the velocity limits are
         # below max_measure_rate (never with the PUMA's default 3 rad/s)
@@ -158,20 +156,11 @@ class CompiledChangKhatibLaw(ChangKhatibLaw):
         limits): then the controller runs the numpy law for this tick instead."""
         if self.rate_binds and bool((buf.weights > 0.0).any()):
             return True
-        if self.limit_fraction.shape[0]:
-            est = np.array(
-                [
-                    estimate_weight(m, e, self.blend)
-                    for m, e in zip(buf.measures, self.eps, strict=True)
-                ]
-            )
-        else:
-            est = buf.weights
         return bool(
             needs_joint_levels(
                 q, self.lo_edge, self.hi_edge, J, V_d, A_d, buf.task_error, self.cat_gain,
-                self.cat_max, self.kd_rows, buf.directions, est, self.limit_fraction,
-                self.speed_damping,
+                self.cat_max, self.kd_rows, buf.directions, buf.measures, self.eps,
+                self.limit_fraction, self.speed_damping,
             )
         )  # fmt: skip
 
@@ -244,5 +233,5 @@ def warm_up() -> float:
     check_inputs(np.zeros(2 * n), np.zeros(6), np.zeros(6), np.eye(4, order="F"))
     needs_joint_levels(z.copy(), np.full(n, -1.0), np.full(n, 1.0), J, np.zeros(6), np.zeros(6),
                        np.zeros(6), np.ones(6), np.ones(2), np.ones(6), buf.directions,
-                       buf.weights, np.full(n, 3.0), 1e-3)  # fmt: skip
+                       buf.measures, np.full(k, 0.1), np.full(n, 3.0), 1e-3)  # fmt: skip
     return time.perf_counter() - t0

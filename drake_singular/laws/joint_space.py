@@ -51,6 +51,8 @@ __all__ = [
 DEFAULT_LIMIT_BUFFER = math.radians(5.0)
 #: Joint speed bound (rad/s) where the plant declares none (the PUMA's file has none).
 DEFAULT_VELOCITY_LIMIT = 3.0
+#: The velocity estimate's band: a handed-over direction is fully out at |s| ≤ 2ε·this.
+ESTIMATE_BLEND = 0.5
 #: Full weight of a limit task at this fraction of the buffer from the limit.
 LIMIT_BLEND = 0.5
 
@@ -252,7 +254,7 @@ def kept_rows_map(directions: Sequence[np.ndarray], weights: Sequence[float]) ->
     return W
 
 
-def estimate_weight(measure: float, epsilon: float, beta: float) -> float:
+def estimate_weight(measure: float, epsilon: float) -> float:
     """How much of a singularity's lost direction :func:`speed_scale` leaves out of its
     estimate: 1 within the neighbourhood (|s| ≤ ε, where the strategy bounds its own
     motion), 0 from 2ε on, the strategies' C¹ smoothstep between (on the band [ε, 2ε]).
@@ -261,7 +263,7 @@ def estimate_weight(measure: float, epsilon: float, beta: float) -> float:
     nearly lost direction at a small weight: its damped least-squares rate peaks where
     (1 − w)σ ≈ λ, and a weight moving with the hand-over made the scale, and the torque,
     change by 5.6 % of a limit in one tick (the PUMA's elbow-wrist exit in 0.5 s)."""
-    return blend_weight(measure, 2.0 * epsilon, 0.5)
+    return blend_weight(measure, 2.0 * epsilon, ESTIMATE_BLEND)
 
 
 def speed_scale(
