@@ -395,7 +395,8 @@ def classify(
             c2d = tn.c2
             if idx[0]:
                 if svd_v is None:
-                    svd_v = np.linalg.svd(J[idx[0]], full_matrices=False)
+                    U_v, S_v, Vt_v = np.linalg.svd(J[idx[0]], full_matrices=False)
+                    svd_v = (U_v, S_v, Vt_v)
                 lw = lost_wrench(J, dJ, c, N, T_t, idx, L, eps_t, svd_v)
                 coupling, share = lw.coupling, lw.share
                 if lw.exact:
