@@ -154,4 +154,12 @@ def test_line_sweep_runs_and_passes_at_the_floors(tmp_path):
         assert r["robot"] == ("iiwa14" if r["family"] == "iiwa_elbow" else "puma560")
     text = markdown_report(rows)
     assert "iiwa_elbow" in text and "puma_wrist" in text
+    # the figures too (the success-vs-distance one needs each row's start distance)
+    from drake_singular.experiments.sweep.report import (
+        plot_metric_distributions,
+        plot_success_vs_distance,
+    )
+
+    assert plot_success_vs_distance(rows, tmp_path / "s.png").stat().st_size > 1000
+    assert plot_metric_distributions(rows, tmp_path / "d.png").stat().st_size > 1000
     assert get_robot("iiwa14").num_joints == 7

@@ -225,7 +225,8 @@ def success_by_distance(rows: list[dict], singularity: str, *, bins: int = 4) ->
     others are split into ``bins`` bins of equal count over |sᵢ(q0)|, shared by every
     controller.
     """
-    rs = [r for r in rows if r["singularity"] == singularity]
+    # (rows written before joint-line rows carried a start distance have none: skipped)
+    rs = [r for r in rows if r["singularity"] == singularity and "start_distance" in r]
     moved = np.sort([r["start_distance"] for r in rs if not r.get("start_exact")])
     edges = np.unique(np.quantile(moved, np.linspace(0, 1, bins + 1))) if moved.size else []
     out = {}
@@ -281,7 +282,10 @@ def plot_success_vs_distance(rows: list[dict], path: str | Path) -> Path:
                 marker, colour = style[c]
                 ax.plot(x, np.asarray(y) * 100, marker=marker, color=colour, label=c)
         ax.set_title(_label(s, types[s]))
-        ax.set_xlabel(f"start distance |s_{s}(q0)|{MEASURE_UNITS.get(s, '')}")
+        if any(r.get("motion_kind") == "joint_line" for r in rows if r["singularity"] == s):
+            ax.set_xlabel("start distance along the joint line from the singular q (rad)")
+        else:
+            ax.set_xlabel(f"start distance |s_{s}(q0)|{MEASURE_UNITS.get(s, '')}")
         ax.set_ylim(-5, 105)
         ax.grid(True, alpha=0.3)
     axes[0].set_ylabel("success rate (%)")

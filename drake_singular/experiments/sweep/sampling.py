@@ -273,6 +273,9 @@ def _line_scenarios(spec: SweepSpec, fi: int, family: Family) -> Iterator[tuple[
                     "robot": scenario.robot,
                     "singularity_model": scenario.singularity_model,
                     "start_exact": k < line.exact,
+                    # the start's joint-space distance from q_s along the line (rad); the
+                    # sampled-start families' |sᵢ(q0)| has the same role in the report
+                    "start_distance": abs(f) * h,
                     "start_fraction": f,
                     "line_half_width_rad": h,
                     "line_joint_speed_rad_s": (1.0 - f) * h / t_move,
