@@ -235,6 +235,13 @@ class TorqueLaw(ABC):
             held: k×3 held Type 2 directions (zeros where none is held yet).
         """
 
+    def sides_without_torques(
+        self, singularities: Sequence[Singularity], sides: np.ndarray
+    ) -> np.ndarray:
+        """The ``sides`` a tick would return, without torques (laws with ``uses_sides``);
+        by default they are kept as they are."""
+        return sides
+
     def held_without_torques(self, singularities: Sequence[Singularity]) -> np.ndarray | None:
         """The ``held`` a tick would return, if it follows from the singularities alone
         (so the periodic update can skip computing torques), else None."""

@@ -567,7 +567,12 @@ class ChangKhatibLaw(TorqueLaw):
     @classmethod
     def from_setup(cls, setup: LawSetup) -> ChangKhatibLaw:
         """The law a controller builds when it is given no law."""
-        return cls(
+        return cls(**cls.setup_kwargs(setup))
+
+    @staticmethod
+    def setup_kwargs(setup: LawSetup) -> dict[str, Any]:
+        """The constructor's keyword arguments from a controller's checked setup."""
+        return dict(
             effort_limits=setup.effort_limits,
             gains=setup.gains,
             postures=setup.postures,

@@ -116,18 +116,8 @@ class CompiledChangKhatibLaw(ChangKhatibLaw):
             puma = puma_constants(model, setup.plant, setup.frame_E, setup.p_EoEp_E)
         if puma is None:
             return ChangKhatibLaw.from_setup(setup)
-        return cls(
-            puma=puma,
-            names=tuple(model.names),
-            effort_limits=setup.effort_limits,
-            gains=setup.gains,
-            postures=setup.postures,
-            control_period=setup.control_period,
-            excluded_rows=setup.excluded_rows,
-            type1_targets=model.type1_targets,
-            joint_limits=setup.joint_limits,
-            velocity_limits=setup.velocity_limits,
-        )
+        # (no posture level and signed measures here: the conditions above)
+        return cls(puma=puma, names=tuple(model.names), **ChangKhatibLaw.setup_kwargs(setup))
 
     def new_buffers(self) -> TickBuffers:
         """One Context's output buffers."""

@@ -31,6 +31,7 @@ from typing import Any
 import numpy as np
 
 from drake_singular.errors import ConfigurationError
+from drake_singular.laws.base import check_positive
 from drake_singular.laws.targets import blend_weight
 
 __all__ = [
@@ -58,12 +59,10 @@ LIMIT_BLEND = 0.5
 
 
 def _positive(owner: str, name: str, value: object) -> float:
+    """laws.base.check_positive, refusing bools and strings (which it would convert)."""
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise ConfigurationError(f"{owner}.{name} must be a number > 0, got {value!r}")
-    x = float(value)
-    if not (math.isfinite(x) and x > 0):
-        raise ConfigurationError(f"{owner}.{name} must be finite and > 0, got {value!r}")
-    return x
+    return check_positive(f"{owner}.{name}", value)
 
 
 def _vector(owner: str, name: str, value: object, n: int | None = None) -> np.ndarray:

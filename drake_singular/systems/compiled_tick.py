@@ -14,11 +14,12 @@ from typing import Any
 
 import numpy as np
 from pydrake.common.value import AbstractValue
+from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.framework import ValueProducer
 
 from drake_singular.laws.base import DesiredMotion, TickResult
-from drake_singular.opspace import eval_opspace_terms
+from drake_singular.opspace import OpSpaceTerms
 
 _KV = JacobianWrtVariable.kV
 
@@ -155,6 +156,10 @@ class CompiledTick:
             # to 1e-9 where both apply, so the hand-over between them is seamless.
             pc, plant = terms_value.plant_context, self._plant
             sings = self._system.singularity_model().analyze(plant, pc, x[nq:])
-            full = eval_opspace_terms(plant, pc, self._frame_E, self._p)
+            A, b, g, J, Jdotv, R, p_WE = terms
+            full = OpSpaceTerms(
+                A=A, b=b, g=g, J=J, Jdotv=Jdotv, X_WE=RigidTransform(RotationMatrix(R), p_WE),
+                V_WE=J @ x[nq:], q=x[:nq],
+            )  # fmt: skip
             result = law.compute(full, x[nq:], sings, DesiredMotion(X_d, V_d, A_d), held)
             buf.copy_from(result)

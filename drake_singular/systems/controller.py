@@ -274,11 +274,12 @@ class SingularityController(LeafSystem):
                 self.discrete_state_ticket(self._held_index),
                 self._analysis.ticket(),
             }
-            | self._nominal_tickets(),
+            | self._joint_space_tickets(),
         )
         declare_controller_outputs(self, B, k, self.tick_result, {self._tick.ticket()})
 
-    def _nominal_tickets(self) -> set:
+    def _joint_space_tickets(self) -> set:
+        """The tick's dependencies on the joint-space state: the sides, the nominal posture."""
         tickets = set()
         if self._sides_index is not None:
             tickets.add(self.discrete_state_ticket(self._sides_index))
@@ -286,9 +287,9 @@ class SingularityController(LeafSystem):
             tickets |= {self._nominal_port.ticket(), self.discrete_state_ticket(self._start_index)}
         return tickets
 
-    def _sides(self, context: Any) -> np.ndarray | None:
-        if self._sides_index is None:
-            return None
+    def _sides(self, context: Any) -> np.ndarray:
+        """The remembered sides (k×n) of a law with ``uses_sides``."""
+        assert self._sides_index is not None
         value = context.get_discrete_state(self._sides_index).get_value()
         return np.array(value).reshape(self._k, self._n)
 
@@ -411,7 +412,7 @@ class SingularityController(LeafSystem):
             held = self._held_without_tick(context)
             if held is not None and self._sides_index is not None:
                 sings = self._analysis.Eval(context).result
-                sides = self._law.sides_without_torques(sings, self._sides(context))  # type: ignore[attr-defined]
+                sides = self._law.sides_without_torques(sings, self._sides(context))
         if held is None:
             result = self.tick_result(context)
             held, sides = result.held, result.sides
