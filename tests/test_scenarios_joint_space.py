@@ -129,3 +129,31 @@ def test_iiwa_fast_stretch_comes_back_on_its_side():
     assert r.metrics["final_position_error_m"] < 1e-3
     # the command is faster than q4's 75°/s allows: the velocity limits slow it (a lag)
     assert r.metrics["max_orthogonal_error_m"] > 0.01
+
+
+def test_a_soft_gain_exit_from_the_elbow_lock_is_not_slowed():
+    """Leaving the exact elbow lock with a soft task (10 rad/s bandwidth, ε_elbow 2 cm):
+    the arm's joint rates stay near 2 rad/s, below the 2.7 rad/s the velocity limits hold.
+    The look-ahead estimate predicts them to first order in joint space (A_d − J̇v): with
+    the current J applied to V_d + A_d/K_v it saw 3.8 rad/s, slowed the command and left a
+    3.8 mm orthogonal error with a 13 % torque step (sweep puma_all, elbow_grid)."""
+    soft = dataclasses.replace(
+        Scenario().gains, kp_position=100.0, kd_position=20.0, kp_orientation=100.0,
+        kd_orientation=20.0,
+    )  # fmt: skip
+    sc = Scenario(
+        name="soft_elbow_exit",
+        robot="puma560",
+        q0=[-0.0338, 0.4465, -1.6534, -0.0331, 0.4668, 0.0660],
+        snap_to=["elbow"],
+        waypoints=[Waypoint(time=0.75, offset=[-0.0802, 0.0132, -0.0419])],  # 9.1 cm inward
+        duration=1.0,
+        gains=soft,
+        epsilons={"elbow": 0.02},
+    )
+    on = run_scenario(sc).metrics
+    off = run_scenario(dataclasses.replace(sc, velocity_limits=False)).metrics
+    assert off["max_joint_speed_rad_s"] < 0.9 * 3.0  # rad/s: the limits need not act
+    assert on["max_orthogonal_error_m"] == pytest.approx(off["max_orthogonal_error_m"], rel=1e-6)
+    assert on["max_orthogonal_error_m"] < 0.5e-3  # m
+    assert on["max_torque_step_ratio"] < 0.05

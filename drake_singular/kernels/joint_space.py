@@ -64,10 +64,10 @@ def estimate_weights(measures, eps, out):
 
 
 @njit(cache=True, error_model="numpy")
-def needs_joint_levels(q, lo_edge, hi_edge, J, V_d, A_d, e, cat_gain, cat_max, kd, dirs,
-                       measures, eps, limit_fraction, damping):  # fmt: skip
+def needs_joint_levels(q, lo_edge, hi_edge, J, Jdotv, V_d, A_d, e, cat_gain, cat_max, kd,
+                       dirs, measures, eps, limit_fraction, damping):  # fmt: skip
     """True if a joint is inside its limit buffer (q < lo_edge or q > hi_edge; ±inf edges
-    where off) or the command a time constant ahead, V_d + sat(cat_gain·e) + A_d/kd (the
+    where off) or the command a time constant ahead, V_d + sat(cat_gain·e) + (A_d − J̇v)/kd (the
     catch-up saturated per block at cat_max = (angular, linear)), implies joint rates
     beyond ``limit_fraction`` (an empty ``limit_fraction``: no velocity limits), the
     directions of the singularities of ``measures`` (with their ``eps``) left out of the
@@ -85,6 +85,6 @@ def needs_joint_levels(q, lo_edge, hi_edge, J, V_d, A_d, e, cat_gain, cat_max, k
             c = c * (cat_max[b] / nrm)
         V[3 * b : 3 * b + 3] = V_d[3 * b : 3 * b + 3] + c
     for i in range(6):
-        V[i] = V[i] + A_d[i] / kd[i]
+        V[i] = V[i] + (A_d[i] - Jdotv[i]) / kd[i]
     weights = estimate_weights(measures, eps, np.empty(measures.shape[0]))
     return command_speed_ratio(J, V, dirs, weights, limit_fraction, damping) > 1.0

@@ -166,10 +166,14 @@ def singularity_torques(
             if w > 0.0:
                 removed.append(lost_row(s))
                 fades.append(w)
-        # F* = K_v(V_ahead − V): the task velocity the PD drives towards is the command a
-        # time constant 1/K_v ahead, V_ahead = V_d + catch-up + A_d/K_v; that is what is
-        # held to the joint speed limits, every commanded term scaled alike (speed, not path)
-        V_ahead = V_desired + catchup + A_desired / Kd
+        # The joint rates one time constant 1/K_v of the task PD ahead, to first order:
+        # q̇ + q̈/K_v with q̇ = J⁺(V_d + catch-up) and the task's joint acceleration
+        # q̈ = J⁺(A_d − J̇v), i.e. J⁺V_ahead with V_ahead = V_d + catch-up + (A_d − J̇v)/K_v;
+        # they are held to the joint speed limits, every commanded term scaled alike
+        # (speed, not path). Without −J̇v the look-ahead used the current J for the future
+        # command: leaving the elbow lock, where J's gain changes fastest, it saw 3.8 rad/s
+        # that the arm never reached (2.1) and slowed a soft-gain exit into a 3.8 mm error.
+        V_ahead = V_desired + catchup + (A_desired - terms.Jdotv) / Kd
         scale = speed_scale(terms.J, V_ahead, removed, config.velocity_limits, fades)
         if scale < 1.0:
             V_desired, A_desired, catchup = scale * V_desired, scale * A_desired, scale * catchup

@@ -140,7 +140,9 @@ class CompiledChangKhatibLaw(ChangKhatibLaw):
         )  # fmt: skip
         buf.fault = False
 
-    def needs_oracle(self, buf: TickBuffers, q: Any, J: Any, V_d: Any, A_d: Any) -> bool:
+    def needs_oracle(
+        self, buf: TickBuffers, q: Any, J: Any, Jdotv: Any, V_d: Any, A_d: Any
+    ) -> bool:
         """Whether the tick in ``buf`` needs the joint-space levels the kernels do not
         compute (a joint in its limit buffer, or a command to scale to the velocity
         limits): then the controller runs the numpy law for this tick instead."""
@@ -148,7 +150,7 @@ class CompiledChangKhatibLaw(ChangKhatibLaw):
             return True
         return bool(
             needs_joint_levels(
-                q, self.lo_edge, self.hi_edge, J, V_d, A_d, buf.task_error, self.cat_gain,
+                q, self.lo_edge, self.hi_edge, J, Jdotv, V_d, A_d, buf.task_error, self.cat_gain,
                 self.cat_max, self.kd_rows, buf.directions, buf.measures, self.eps,
                 self.limit_fraction, self.speed_damping,
             )
@@ -222,6 +224,6 @@ def warm_up() -> float:
               buf.djac, buf.t1, buf.out)  # fmt: skip
     check_inputs(np.zeros(2 * n), np.zeros(6), np.zeros(6), np.eye(4, order="F"))
     needs_joint_levels(z.copy(), np.full(n, -1.0), np.full(n, 1.0), J, np.zeros(6), np.zeros(6),
-                       np.zeros(6), np.ones(6), np.ones(2), np.ones(6), buf.directions,
+                       np.zeros(6), np.zeros(6), np.ones(6), np.ones(2), np.ones(6), buf.directions,
                        buf.measures, np.full(k, 0.1), np.full(n, 3.0), 1e-3)  # fmt: skip
     return time.perf_counter() - t0

@@ -150,7 +150,7 @@ class CompiledTick:
         terms = terms_value.result
         desired = (_writeable(M[:3, :3]), _writeable(M[:3, 3]), V_d, A_d, held)
         law.tick_into(buf, terms, x[:nq], x[nq:], desired)
-        if law.needs_oracle(buf, x[:nq], terms[3], V_d, A_d):
+        if law.needs_oracle(buf, x[:nq], terms[3], terms[4], V_d, A_d):
             # A joint-space level acts (a joint in its limit buffer, a command scaled to
             # the velocity limits): this tick runs the numpy law, equal to the kernels
             # to 1e-9 where both apply, so the hand-over between them is seamless.
