@@ -39,7 +39,7 @@ from drake_singular.scenarios.trajectory import build_trajectory
 from drake_singular.systems.controller import effort_limits_of
 from drake_singular.systems.disturbances import InputFaultInjector, StateNoise
 from drake_singular.systems.ports import LOGGED_OUTPUTS
-from drake_singular.systems.trajectory import PoseTrajectorySource
+from drake_singular.systems.trajectory import MinJerkPoseTrajectory, PoseTrajectorySource
 
 #: The desired-motion ports: source output name → controller input ``<name>_desired``.
 DESIRED = ("X_WE", "V_WE", "A_WE")
@@ -70,7 +70,7 @@ class ClosedLoop:
     frame: Frame
     controller: LeafSystem
     source: PoseTrajectorySource
-    trajectory: PiecewisePose
+    trajectory: PiecewisePose | MinJerkPoseTrajectory
     q0: np.ndarray
     effort_limits: np.ndarray
     loggers: Mapping[str, VectorLogSink]

@@ -12,12 +12,16 @@ from drake_singular.errors import ScenarioError
 from drake_singular.robots import RobotSpec, get_robot
 from drake_singular.scenarios.schema import Scenario, Waypoint
 from drake_singular.singularities import ROTATIONAL
-from drake_singular.systems.trajectory import min_jerk, smooth_pose_trajectory
+from drake_singular.systems.trajectory import (
+    MinJerkPoseTrajectory,
+    min_jerk,
+    smooth_pose_trajectory,
+)
 
 
 def build_trajectory(
     scenario: Scenario, control_plant: MultibodyPlant, q0: np.ndarray
-) -> PiecewisePose:
+) -> PiecewisePose | MinJerkPoseTrajectory:
     """The desired pose trajectory X_WE(t) of the operational point from the waypoints.
 
     The trajectory starts at the operational frame's pose at ``q0`` (rad) at t = 0 and

@@ -6,9 +6,9 @@ import resource
 import time
 from collections.abc import Iterable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
-from pydrake.trajectories import PiecewisePose
 
 from drake_singular.scenarios import Criteria, Scenario
 from drake_singular.scenarios.closed_loop import ClosedLoop
@@ -67,7 +67,7 @@ def is_unbounded(
     )
 
 
-def commanded_excursion(trajectory: PiecewisePose, t_end: float, step: float = 0.01) -> float:
+def commanded_excursion(trajectory: Any, t_end: float, step: float = 0.01) -> float:
     """max over t of |p_d(t) − p_d(0)| (m): the position error of an arm that stays put."""
     p0 = trajectory.GetPose(trajectory.start_time()).translation()
     ts = np.arange(trajectory.start_time(), min(t_end, trajectory.end_time()) + step, step)
