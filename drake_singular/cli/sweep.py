@@ -18,7 +18,10 @@ HELP = (
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
-        "spec", metavar="SPEC", help="built-in sweep name (e.g. puma_all) or a sweep YAML file"
+        "spec",
+        metavar="SPEC",
+        help="built-in sweep name (puma_space: the full one; puma_all: the small one) "
+        "or a sweep YAML file",
     )
     parser.add_argument(
         "--out",
@@ -110,9 +113,12 @@ def _print_dry_run(cases) -> None:
             )
             continue
         start = "at" if p["start_exact"] else f"s0={p['start_measure']:+.4f}"
+        locks = "".join(f"+{n}" for n in p.get("also_at", []))
+        kind = p["motion_kind"] + (f"/{p['motion_type']}" if "motion_type" in p else "")
+        speed = f" v={p['motion_speed']:.3g}" if p.get("motion_speed_requested") else ""
         print(
-            f"{head}{p['singularity']:<8} {start:<10} {p['motion_kind']} "
-            f"{p['motion_distance']:+.3f} theta={p['motion_angle_deg']:4.1f} "
+            f"{head}{p['singularity'] + locks:<8} {start:<10} {kind} "
+            f"{p['motion_distance']:+.3f} theta={p['motion_angle_deg']:4.1f}{speed} "
             f"T={p['duration']:g} {p['posture']}"
         )
 

@@ -15,7 +15,16 @@ crc32(family name), k])``, so adding samples or families never changes the other
   Translational singularities (elbow, overhead): the wrist centre moves by ``distance`` m
   ~ U(``motion.distance``) along it, orientation held. Rotational (wrist): the hand turns
   by ``distance`` rad about it, wrist centre held. The motion ends at
-  ``motion.move_fraction`` of the case's duration (min-jerk timing), then holds.
+  ``motion.move_fraction`` of the case's duration (min-jerk timing), then holds;
+- ``start.also_at``: the start is snapped onto those singularities too, and a moved start
+  keeps them at 0 (minimum-norm Newton steps on the stacked measures);
+- other ``motion.kind`` s: ``enter`` ends at the lock (the elbow: along the direction
+  until the reach sphere |p − o1| = R; overhead and wrist: the pose of the start snapped
+  onto its locks), ``cross`` goes to the pose where the start's measure is mirrored, and
+  ``overreach`` goes ``distance`` m beyond the reach sphere and back to the start;
+- ``motion.speed``: a mean speed ~ U(speed), drawn after every other draw (so specs
+  without speeds expand as before); the move (each leg) then takes path / speed, at least
+  ``motion.min_move_s``, and the case lasts the move plus ``motion.settle_s``.
 
 The case id is the first 16 hex digits of the SHA-256 of the case's controller and
 scenario (floats rounded to 12 significant digits, so it does not depend on the last
@@ -34,8 +43,10 @@ from collections.abc import Iterator
 from typing import NamedTuple
 
 import numpy as np
+from pydrake.common.eigen_geometry import AngleAxis
+from pydrake.math import RigidTransform
 
-from drake_singular.errors import ScenarioError
+from drake_singular.errors import ConfigurationError, ScenarioError
 from drake_singular.experiments.sweep.spec import Family, SweepSpec
 from drake_singular.laws.chang_khatib import ControllerGains
 from drake_singular.robots import elbow_posture_sign, get_robot
@@ -93,8 +104,9 @@ def expand_cases(spec: SweepSpec, *, controllers: list[str] | None = None) -> li
     """The spec's cases in a deterministic order (see the module docstring).
 
     Order: families, then samples, postures, durations, gains, εᵢ, and the controllers
-    innermost (so ``--limit`` keeps whole comparisons). ``controllers``, if given,
-    replaces every family's controller list.
+    innermost (so ``--limit`` keeps whole comparisons). The first ``compare_samples``
+    samples of a family run the spec's ``baselines`` too. ``controllers``, if given,
+    replaces every family's controller list (and the baselines).
 
     Raises:
         ConfigurationError: a start cannot be moved to its sampled measure.
@@ -105,8 +117,13 @@ def expand_cases(spec: SweepSpec, *, controllers: list[str] | None = None) -> li
     ids: dict[str, str] = {}
     for fi, family in enumerate(spec.families):
         kinds = list(controllers or family.controllers or spec.controllers)
+        compared = kinds + [b for b in spec.baselines if b not in kinds]
         for scenario, params in _family_scenarios(sampler, spec, fi, family):
-            for kind in kinds:
+            if not controllers and params["sample"] < family.compare_samples:
+                kinds_k = compared
+            else:
+                kinds_k = kinds
+            for kind in kinds_k:
                 cid = case_id_of(kind, scenario)
                 if cid in ids:
                     raise ScenarioError(
@@ -129,19 +146,22 @@ class _Draws(NamedTuple):
     theta: float  # rad, angle of the motion to u
     phi: float  # rad, azimuth of the normal part of the motion
     noise_seed: int
+    speed: float  # m/s or rad/s, the motion's mean speed (nan: timed by the duration)
 
 
 def _draws(spec: SweepSpec, family: Family, k: int) -> _Draws:
     rng = np.random.default_rng([spec.seed, zlib.crc32(family.name.encode()), k])
-    return _Draws(
-        jitter=rng.uniform(-1.0, 1.0, 6) * family.start.jitter_rad,
-        magnitude=rng.uniform(*family.start.measure),
-        side=1.0 if rng.random() < 0.5 else -1.0,
-        distance=rng.uniform(*family.motion.distance),
-        theta=math.radians(rng.uniform(*family.motion.angle_deg)),
-        phi=rng.uniform(0.0, 2.0 * math.pi),
-        noise_seed=int(rng.integers(2**31 - 1)),
-    )
+    jitter = rng.uniform(-1.0, 1.0, 6) * family.start.jitter_rad
+    magnitude = rng.uniform(*family.start.measure)
+    side = 1.0 if rng.random() < 0.5 else -1.0
+    distance = rng.uniform(*family.motion.distance)
+    theta = math.radians(rng.uniform(*family.motion.angle_deg))
+    phi = rng.uniform(0.0, 2.0 * math.pi)
+    noise_seed = int(rng.integers(2**31 - 1))
+    # Drawn last, so that the draws above are those of a spec without speeds.
+    u = rng.random()
+    lo, hi = family.motion.speed or (math.nan, math.nan)
+    return _Draws(jitter, magnitude, side, distance, theta, phi, noise_seed, lo + u * (hi - lo))
 
 
 class _Sample(NamedTuple):
@@ -165,6 +185,8 @@ class _Start(NamedTuple):
     direction: np.ndarray  # unit 3-vector in W, the motion's direction
     rotational: bool  # the motion turns the hand about direction (else moves along it)
     type: int  # the singularity's type (1 or 2)
+    q_target: np.ndarray | None  # rad, where an enter or cross motion goes (else None)
+    axis: np.ndarray  # unit 3-vector in W, the singular direction u at the start
 
 
 class _Sampler:
@@ -174,8 +196,11 @@ class _Sampler:
         robot = get_robot("puma560")
         self.plant = robot.make_plant()
         self.context = self.plant.CreateDefaultContext()
+        self.frame = robot.operational_frame(self.plant)
         self.model = Puma560Singularities(self.plant)
-        self.types = {s.name: s.type for s in self._analyze(np.zeros(6))}
+        sings = self._analyze(np.zeros(6))
+        self.types = {s.name: s.type for s in sings}
+        self.kinds = {s.name: s.kind for s in sings}
 
     def _analyze(self, q):
         self.plant.SetPositions(self.context, q)
@@ -185,16 +210,58 @@ class _Sampler:
         """q moved to the nearest configuration where the named measures are 0."""
         return self.model.snap_to(q, names)
 
+    def move(self, q, name: str, target: float, keep, where: str) -> np.ndarray:
+        """q (rad) moved until s_name = ``target`` with the measures in ``keep`` held at 0:
+        the analytic model's own Newton steps when ``keep`` is empty, else minimum-norm
+        Newton steps on the stacked measures, then snapped onto ``keep`` exactly."""
+        if not keep:
+            return self.model.move_measure(q, name, target, where=where)
+        names = self.model.names
+        rows = [names.index(name)] + [names.index(k) for k in keep]
+        goal = np.array([target] + [0.0] * len(keep))
+        x = np.array(q, float)
+        for _ in range(50):
+            f = self.model.factors(x)
+            r = f.measure[rows] - goal
+            if np.max(np.abs(r)) < 1e-13:
+                return self.snap(x, keep)
+            x = x - np.linalg.lstsq(f.gradient[rows], r, rcond=None)[0]
+        raise ConfigurationError(
+            f"{where}: cannot move the start to s_{name} = {target:.6g} with "
+            f"{list(keep)} held at 0 (start.measure out of reach?)"
+        )
+
+    def posture_side(self, q, posture: str, names) -> np.ndarray:
+        """q (rad) on the elbow side of ``posture``: as it is, or with q3 mirrored about
+        the nearest elbow root (s_e → −s_e) and snapped back onto ``names``."""
+        s_e = float(self.model.factors(np.asarray(q, float)).measure[0])
+        if s_e * elbow_posture_sign(posture) > 0:
+            return np.asarray(q, float)
+        root = math.atan2(-self.model.d4, self.model.a3)
+        root = min((root + k * math.pi for k in range(-2, 3)), key=lambda r: abs(r - q[2]))
+        mirrored = np.array(q, float)
+        mirrored[2] = 2.0 * root - mirrored[2]
+        return self.snap(mirrored, names)
+
+    def pose(self, q) -> RigidTransform:
+        """The operational frame's pose (the wrist centre and the hand) at q (rad)."""
+        self.plant.SetPositions(self.context, q)
+        return self.plant.CalcRelativeTransform(self.context, self.plant.world_frame(), self.frame)
+
     def start(self, sample: _Sample, posture: str, q_near, q_on) -> _Start:
         """The start of ``sample`` for ``posture``, from its jittered and snapped q (rad)."""
-        name, d = sample.family.singularity, sample.draws
+        family, name, d = sample.family, sample.family.singularity, sample.draws
+        locks = list(family.start.also_at)
+        if family.start.match_posture:
+            q_on = self.posture_side(q_on, posture, [name, *locks])
+            q_near = q_on
         if sample.exact:
-            q_start, q0, snap = q_on, q_near, [name]
+            q_start, q0, snap = q_on, q_near, [name, *locks]
         else:
             sign = elbow_posture_sign(posture) if self.types[name] == 1 else d.side
             target = sign * d.magnitude
-            q_start = self.model.move_measure(q_on, name, target, where=sample.where)
-            q0, snap = q_start, []
+            q_start = self.move(q_on, name, target, locks, sample.where)
+            q0, snap = q_start, locks
         sing = {s.name: s for s in self._analyze(q_start)}[name]
         u = sing.axis
         a, b = _normal_basis(u)
@@ -203,7 +270,14 @@ class _Sampler:
         )
         rotational = sing.kind == "rotational"
         measure = float(sing.measure)
-        return _Start(q_start, q0, snap, measure, direction, rotational, self.types[name])
+        q_target = None
+        if family.motion.kind == "enter" and self.types[name] == 2:
+            q_target = self.snap(q_start, [name, *locks])
+        elif family.motion.kind == "cross":
+            q_target = self.move(q_start, name, -measure, locks, sample.where)
+        return _Start(
+            q_start, q0, snap, measure, direction, rotational, self.types[name], q_target, u
+        )
 
 
 def _family_scenarios(
@@ -219,7 +293,7 @@ def _family_scenarios(
         where = f"families[{fi}] ({family.name}) sample {k}"
         sample = _Sample(spec, family, k, d, k < family.start.exact, where)
         q_near = np.asarray(family.start.q0 or DEFAULT_START_Q0[name], float) + d.jitter
-        q_on = sampler.snap(q_near, [name])
+        q_on = sampler.snap(q_near, [name, *family.start.also_at])
         for posture in family.postures:
             start = sampler.start(sample, posture, q_near, q_on)
             grid = itertools.product(
@@ -227,8 +301,9 @@ def _family_scenarios(
             )
             for duration, (gi, gains), (ei, eps) in grid:
                 epsilon = eps.get(name, sampler.model.DEFAULT_EPSILONS[name])
-                scenario = _scenario(sample, start, posture, duration, gains, eps)
-                params = _params(sample, start, scenario, (gi, gains), (ei, eps), epsilon)
+                motion = _motion(sampler, sample, start, duration)
+                scenario = _scenario(sample, start, posture, motion, gains, eps)
+                params = _params(sample, start, scenario, motion, (gi, gains), (ei, eps), epsilon)
                 yield scenario, params
 
 
@@ -293,24 +368,84 @@ def _line_scenarios(spec: SweepSpec, fi: int, family: Family) -> Iterator[tuple[
             )
 
 
-def _waypoint(start: _Start, distance: float, t_move: float) -> Waypoint:
-    """The one waypoint of a case: turn about, or move along, the start's direction."""
+class _Motion(NamedTuple):
+    """A case's commanded motion: its waypoints and duration, and what the row says."""
+
+    waypoints: list[Waypoint]
+    duration: float  # s
+    path: float  # m (translational) or rad (rotational) of one leg
+    direction: np.ndarray  # unit 3-vector in W: of the translation, or the turn's axis
+    leg_time: float  # s, the time of one leg (the move; half an over-reach)
+
+
+def _motion(sampler: _Sampler, sample: _Sample, start: _Start, duration: float) -> _Motion:
+    """The waypoints of ``sample``'s motion from ``start`` (see :class:`Motion`)."""
+    m, d = sample.family.motion, sample.draws
+    # The motion as one leg: an offset (m, W) and a turn (axis, rad) of the start pose.
+    offset, axis, angle = np.zeros(3), None, 0.0
+    legs = 1
+    if m.kind == "enter" and start.type == 1:
+        # Into the elbow lock along `direction` (at θ to u): to the reach sphere
+        # |p − o1| = R, orientation held (the lock is a property of the wrist centre).
+        offset = _to_reach_sphere(sampler, start) * start.direction
+    elif m.kind in ("enter", "cross"):
+        assert start.q_target is not None
+        X0, X1 = sampler.pose(start.q_start), sampler.pose(start.q_target)
+        names = [sample.family.singularity, *sample.family.start.also_at]
+        # A lock of the wrist centre alone (elbow, overhead) is reached with the
+        # orientation held; one of the hand's (wrist) needs the target's orientation.
+        offset = X1.translation() - X0.translation()
+        if any(sampler.kinds[n] == "rotational" for n in names):
+            turn = AngleAxis((X1.rotation() @ X0.rotation().inverse()).matrix())
+            axis, angle = turn.axis(), float(turn.angle())
+    elif m.kind == "overreach":
+        # Outward along `direction` to full reach, then `distance` beyond it, and back.
+        offset = (_to_reach_sphere(sampler, start) + float(d.distance)) * start.direction
+        legs = 2
+    elif start.rotational:
+        axis, angle = start.direction, float(d.distance)
+    else:
+        offset = float(d.distance) * start.direction
     if start.rotational:
-        return Waypoint(time=t_move, axis=[float(x) for x in start.direction], angle=distance)
-    return Waypoint(time=t_move, offset=[float(x) for x in distance * start.direction])
+        path = abs(angle)
+        direction = np.asarray(axis if axis is not None else start.direction, float)
+    else:
+        path = float(np.linalg.norm(offset))
+        direction = offset / path if path > 0 else start.direction
+    if m.speed:
+        speed = min(d.speed, m.speed_cap * math.sqrt(path)) if m.speed_cap > 0 else d.speed
+        leg = max(path / speed, m.min_move_s) if speed > 0 else m.min_move_s
+        duration = legs * leg + m.settle_s
+    else:
+        leg = m.move_fraction * duration / legs
+    out = Waypoint(
+        time=leg,
+        offset=[float(x) for x in offset],
+        axis=None if axis is None else [float(x) for x in axis],
+        angle=angle,
+    )
+    waypoints = [out] if legs == 1 else [out, Waypoint(time=2 * leg)]
+    return _Motion(waypoints, float(duration), path, direction, leg)
 
 
-def _scenario(sample: _Sample, start: _Start, posture, duration, gains, eps) -> Scenario:
+def _to_reach_sphere(sampler: _Sampler, start: _Start) -> float:
+    """How far (m) the wrist centre goes along ``start.direction`` to full reach: the
+    sphere |p − o1| = R about the shoulder point, from inside it (0 if on it)."""
+    r = sampler.pose(start.q_start).translation() - sampler.model.shoulder_point
+    along, reach = float(r @ start.direction), sampler.model.full_reach
+    return -along + math.sqrt(max(along**2 - float(r @ r) + reach**2, 0.0))
+
+
+def _scenario(sample: _Sample, start: _Start, posture, motion: _Motion, gains, eps) -> Scenario:
     spec, family, k = sample.spec, sample.family, sample.k
-    t_move = family.motion.move_fraction * duration
     scenario = dataclasses.replace(
         family.base,
         name=f"{spec.name}.{family.name}.{k}",
         description=f"sweep {spec.name}, family {family.name}, sample {k}",
         q0=[float(x) for x in start.q0],
         snap_to=list(start.snap),
-        waypoints=[_waypoint(start, float(sample.draws.distance), t_move)],
-        duration=float(duration),
+        waypoints=motion.waypoints,
+        duration=motion.duration,
         posture=posture,
         gains=dataclasses.replace(ControllerGains(), **gains),
         epsilons=dict(eps),
@@ -319,11 +454,28 @@ def _scenario(sample: _Sample, start: _Start, posture, duration, gains, eps) -> 
     return scenario.validate(where=sample.where)
 
 
-def _params(sample: _Sample, start: _Start, scenario: Scenario, gains, eps, epsilon) -> dict:
+def _params(
+    sample: _Sample, start: _Start, scenario: Scenario, motion: _Motion, gains, eps, epsilon
+) -> dict:
     """The row description of a case (SI units, angles in degrees where named so)."""
     (gi, gain_values), (ei, eps_values) = gains, eps
     family, d = sample.family, sample.draws
-    return {
+    extra = {}
+    m = family.motion
+    if m.kind != "move" or m.speed or family.start.also_at:
+        # Beyond the original schema (rows of older specs keep their exact fields).
+        cos = float(np.clip(motion.direction @ start.axis, -1.0, 1.0))
+        extra = {
+            "motion_type": m.kind,
+            "also_at": list(family.start.also_at),
+            "motion_path": motion.path,
+            "motion_speed": motion.path / motion.leg_time,
+            "motion_speed_requested": float(d.speed) if m.speed else None,
+            "move_end_time": float(scenario.waypoints[-1].time),
+        }
+        if start.q_target is not None:
+            extra["q_target"] = [float(x) for x in start.q_target]
+    params = {
         "spec": sample.spec.name,
         "family": family.name,
         "sample": sample.k,
@@ -347,6 +499,15 @@ def _params(sample: _Sample, start: _Start, scenario: Scenario, gains, eps, epsi
         "epsilons_index": ei,
         "q_start": [float(x) for x in start.q_start],
     }
+    if extra:
+        # The motion as run (enter, cross and over-reach set it from the geometry).
+        params.update(
+            motion_distance=motion.path if m.kind in ("enter", "cross") else float(d.distance),
+            motion_angle_deg=math.degrees(math.acos(cos)),
+            motion_direction=[float(x) for x in motion.direction],
+            **extra,
+        )
+    return params
 
 
 def _normal_basis(u):

@@ -51,12 +51,22 @@ class Start:
             for the wrist).
         exact: how many of the family's samples (the first ones) start exactly at the
             singularity, through the scenario's ``snap_to``.
+        also_at: other singularities every sample starts exactly at as well (a double or
+            triple lock: ``[wrist]``, ``[overhead, wrist]``); the family's ``singularity``
+            is the one the start measure, the motion and ``exact`` refer to, and a moved
+            start keeps these at 0.
+        match_posture: for a Type 2 family, start on the elbow side of each case's
+            posture (up: s_e < 0): a start on the other side has its elbow mirrored
+            about the elbow lock (q3 → 2 q3* − q3, so s_e → −s_e) and is snapped back
+            onto the family's locks. Without it both postures start from the same q.
     """
 
     q0: typing.List[float] = dataclasses.field(default_factory=list)
     jitter_rad: float = 0.1
     measure: typing.List[float] = dataclasses.field(default_factory=lambda: [0.0, 0.02])
     exact: int = 1
+    also_at: typing.List[str] = dataclasses.field(default_factory=list)
+    match_posture: bool = False
 
 
 @dataclasses.dataclass
@@ -64,15 +74,52 @@ class Motion:
     """The commanded motion, relative to the singular direction u at the start.
 
     Attributes:
+        kind: ``move`` (by ``distance`` along a direction at θ to u, then hold),
+            ``enter`` (the motion ends at the lock; needs starts off it: for the elbow
+            along a direction at θ to u until full reach, orientation held; for
+            overhead and wrist to the pose of the configuration on the lock, and on
+            ``start.also_at``, nearest the start), ``cross`` (to the pose
+            where the start's measure is mirrored, sᵢ → −sᵢ, through the lock; Type 2
+            only, since the elbow lock bounds the workspace) or ``overreach`` (elbow
+            only: outward along a direction at θ to u, ``distance`` m beyond full reach,
+            then back to the start).
         distance: [min, max] of the motion: m along the direction (elbow, overhead;
-            positive along u, e.g. outward for the elbow), rad about it (wrist).
-        angle_deg: [min, max] of the angle θ between the motion and u (0 = along u).
-        move_fraction: the motion ends at this fraction of the duration, then holds.
+            positive along u, e.g. outward for the elbow), rad about it (wrist); for
+            ``overreach`` the excess beyond full reach (m, > 0); unused by ``enter`` and
+            ``cross`` (the geometry sets them).
+        angle_deg: [min, max] of the angle θ between the motion and u (0 = along u);
+            unused by ``cross`` and a Type 2 ``enter``.
+        move_fraction: the motion ends at this fraction of the duration, then holds
+            (unused when ``speed`` is given).
+        speed: [min, max] of the mean speed of the motion (m/s of the wrist centre, or
+            rad/s of the hand's turn); empty = timed by ``durations`` and
+            ``move_fraction``. Given, the move takes path / speed (each leg of an
+            over-reach likewise), at least ``min_move_s``, and the case lasts the move
+            plus ``settle_s``; the family's ``durations`` must then be left unset.
+        speed_cap: with ``speed`` (> 0: on), the sampled speed is capped at
+            ``speed_cap`` · √path (m^½/s; path in m or rad). Leaving a lock by a path d
+            needs joint rates that grow as v/√d (the measure grows as the square root
+            of the task-space distance: the reach at the elbow, the arm plane's turn at
+            the overhead lock), so above such a cap no joint velocity limit allows the
+            motion; the row records the speed actually run.
+        settle_s: with ``speed``, simulated time after the motion ends (s).
+        min_move_s: with ``speed``, the shortest move (s): a shorter one at the sampled
+            speed (a few mm at 0.3 m/s) is a step, whose acceleration no torque limit
+            allows, and is slowed to this (the row records the speed actually run).
     """
 
+    kind: str = "move"
     distance: typing.List[float] = dataclasses.field(default_factory=lambda: [-0.05, 0.05])
     angle_deg: typing.List[float] = dataclasses.field(default_factory=lambda: [0.0, 0.0])
     move_fraction: float = 0.75
+    speed: typing.List[float] = dataclasses.field(default_factory=list)
+    speed_cap: float = 0.0
+    settle_s: float = 0.4
+    min_move_s: float = 0.15
+
+
+#: Motion kinds (see :class:`Motion`).
+MOTION_KINDS = ("move", "enter", "cross", "overreach")
 
 
 @dataclasses.dataclass
@@ -124,6 +171,8 @@ class Family:
         gains: grid of ControllerGains overrides (``{}`` = the defaults).
         epsilons: grid of εᵢ overrides (``{}`` = the model's defaults).
         controllers: controller kinds; empty = the spec's.
+        compare_samples: the first this many samples also run the spec's
+            ``baselines`` (a representative subset compared with them).
         base: every other Scenario setting (criteria, time_step, plant faults, …).
     """
 
@@ -140,6 +189,7 @@ class Family:
     gains: typing.List[dict[str, float]] = dataclasses.field(default_factory=lambda: [{}])
     epsilons: typing.List[dict[str, float]] = dataclasses.field(default_factory=lambda: [{}])
     controllers: typing.List[str] = dataclasses.field(default_factory=list)
+    compare_samples: int = 0
     base: Scenario = dataclasses.field(default_factory=Scenario)
     line: typing.Optional[JointLine] = None
 
@@ -154,6 +204,8 @@ class SweepSpec:
         controllers: controller kinds (keys of
             :data:`~drake_singular.scenarios.controllers.CONTROLLERS`) every family
             compares unless it lists its own.
+        baselines: controller kinds the first ``compare_samples`` samples of each
+            family run as well (so a large sweep compares on a subset).
         timeout_s: per-case wall-clock limit (s); None = none. ``--timeout`` overrides.
         families: see :class:`Family`.
     """
@@ -162,6 +214,7 @@ class SweepSpec:
     description: str = ""
     seed: int = 0
     controllers: typing.List[str] = dataclasses.field(default_factory=lambda: ["singularity"])
+    baselines: typing.List[str] = dataclasses.field(default_factory=list)
     timeout_s: typing.Optional[float] = None
     families: typing.List[Family] = dataclasses.field(default_factory=list)
 
@@ -175,6 +228,7 @@ class SweepSpec:
             bad("timeout_s", f"must be > 0 s or null, got {self.timeout_s}")
         known = known_controllers() if check_controllers else None
         _check_controllers(bad, "controllers", self.controllers, known)
+        _check_controllers(bad, "baselines", self.baselines, known)
         seen: typing.Set[str] = set()
         for i, family in enumerate(self.families):
             key = f"families[{i}]"
@@ -184,6 +238,13 @@ class SweepSpec:
                 bad(f"{key}.name", f"{family.name!r} is used by an earlier family")
             seen.add(family.name)
             _validate_family(bad, key, family, known)
+            if not 0 <= family.compare_samples <= family.samples:
+                bad(
+                    f"{key}.compare_samples",
+                    f"must be in [0, samples={family.samples}], got {family.compare_samples}",
+                )
+            if family.compare_samples and not self.baselines:
+                bad(f"{key}.compare_samples", "needs the spec's baselines (none given)")
         return self
 
 
@@ -303,6 +364,61 @@ def _validate_start_and_motion(bad: Complain, key: str, f: Family) -> None:
     _check_range(bad, f"{key}.motion.angle_deg", m.angle_deg, 0.0, 180.0)
     if not (math.isfinite(m.move_fraction) and 0 < m.move_fraction <= 1):
         bad(f"{key}.motion.move_fraction", f"must be in (0, 1], got {m.move_fraction}")
+    _validate_locks_and_kind(bad, key, f)
+    if m.speed:
+        _check_range(bad, f"{key}.motion.speed", m.speed, 0.0, math.inf)
+        if not m.speed[0] > 0:
+            bad(f"{key}.motion.speed", f"needs min > 0 (m/s or rad/s), got {m.speed}")
+        if f.durations != [1.0]:
+            bad(
+                f"{key}.durations",
+                "a motion timed by its speed lasts the move plus motion.settle_s: "
+                "leave durations unset",
+            )
+    for k in ("settle_s", "min_move_s", "speed_cap"):
+        val = getattr(m, k)
+        if not (math.isfinite(val) and val >= 0):
+            bad(f"{key}.motion.{k}", f"must be >= 0, got {val}")
+    if not m.min_move_s > 0 and m.speed:
+        bad(f"{key}.motion.min_move_s", f"must be > 0 s with a speed, got {m.min_move_s}")
+
+
+def _validate_locks_and_kind(bad: Complain, key: str, f: Family) -> None:
+    from drake_singular.singularities import Puma560Singularities
+
+    names = Puma560Singularities.names
+    s, m = f.start, f.motion
+    for j, name in enumerate(s.also_at):
+        if name not in names:
+            bad(f"{key}.start.also_at[{j}]", f"must be one of {list(names)}, got {name!r}")
+        if name == f.singularity:
+            bad(f"{key}.start.also_at[{j}]", f"{name!r} is the family's own singularity")
+        if name in s.also_at[:j]:
+            bad(f"{key}.start.also_at[{j}]", f"{name!r} is listed twice")
+    if s.match_posture and (f.singularity == "elbow" or "elbow" in s.also_at):
+        bad(f"{key}.start.match_posture", "is for Type 2 families off the elbow lock")
+    if m.kind not in MOTION_KINDS:
+        bad(f"{key}.motion.kind", f"must be one of {list(MOTION_KINDS)}, got {m.kind!r}")
+    if m.kind in ("enter", "cross"):
+        # Both go from the start to a pose set by its measure: a start on the lock
+        # would not move.
+        if s.exact:
+            bad(f"{key}.start.exact", f"a motion of kind {m.kind!r} needs starts off the lock: 0")
+        if not s.measure[0] > 0:
+            bad(f"{key}.start.measure", f"a motion of kind {m.kind!r} needs min > 0")
+    if m.kind == "cross" and f.singularity == "elbow":
+        bad(
+            f"{key}.motion.kind",
+            "the elbow lock bounds the workspace and cannot be crossed in task space; "
+            "cross it with a joint-space line family",
+        )
+    if m.kind == "overreach":
+        if f.singularity != "elbow":
+            bad(f"{key}.motion.kind", "overreach goes beyond full reach: elbow families only")
+        if not m.distance[0] > 0:
+            bad(
+                f"{key}.motion.distance", f"an overreach's excess needs min > 0 m, got {m.distance}"
+            )
 
 
 def _validate_grids(bad: Complain, key: str, f: Family, names) -> None:
