@@ -399,6 +399,12 @@ def _validate_locks_and_kind(bad: Complain, key: str, f: Family) -> None:
         bad(f"{key}.start.match_posture", "is for Type 2 families off the elbow lock")
     if m.kind not in MOTION_KINDS:
         bad(f"{key}.motion.kind", f"must be one of {list(MOTION_KINDS)}, got {m.kind!r}")
+    if m.kind == "cross" and f.singularity == "elbow":
+        bad(
+            f"{key}.motion.kind",
+            "the elbow lock bounds the workspace and cannot be crossed in task space; "
+            "cross it with a joint-space line family",
+        )
     if m.kind in ("enter", "cross"):
         # Both go from the start to a pose set by its measure: a start on the lock
         # would not move.
@@ -406,12 +412,6 @@ def _validate_locks_and_kind(bad: Complain, key: str, f: Family) -> None:
             bad(f"{key}.start.exact", f"a motion of kind {m.kind!r} needs starts off the lock: 0")
         if not s.measure[0] > 0:
             bad(f"{key}.start.measure", f"a motion of kind {m.kind!r} needs min > 0")
-    if m.kind == "cross" and f.singularity == "elbow":
-        bad(
-            f"{key}.motion.kind",
-            "the elbow lock bounds the workspace and cannot be crossed in task space; "
-            "cross it with a joint-space line family",
-        )
     if m.kind == "overreach":
         if f.singularity != "elbow":
             bad(f"{key}.motion.kind", "overreach goes beyond full reach: elbow families only")
