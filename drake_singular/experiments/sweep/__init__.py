@@ -10,7 +10,9 @@
   processes or a Dask cluster;
 - :mod:`~drake_singular.experiments.sweep.report`: success rates, percentiles, a figure.
 
-Example (``drake_singular/experiments/sweep/data/puma_all.yaml`` is the built-in one)::
+Built-in specs (``drake_singular/experiments/sweep/data/``): ``puma_space`` (the sweep that
+covers the PUMA's singular space, 1510 + 5 × 305 cases), ``puma_all`` (the small one, 122
+cases) and ``numeric_crossings`` (the numeric model on joint-space lines). Example::
 
     name: my_sweep
     seed: 7

@@ -78,14 +78,14 @@ families:
   # plane), orientation held; +z1 only: -z1 points into the cylinder of radius d3 about
   # axis 1 that the wrist centre cannot enter. Moving by d along z1 turns the arm plane
   # by ~ sqrt(2 d3 d)/d3, so q1 (and the wrist holding the orientation) needs rates
-  # ~ 12 v/sqrt(d): speed_cap 0.12 (IK along the path: <= 2.7 rad/s; at 0.15 up to 4,
-  # uncapped up to 11 rad/s). Along z1, then, exits are slow (<= 0.027 m/s).
+  # ~ 12 v/sqrt(d): speed_cap 0.1 (IK along the path: <= 2.6 rad/s; at 0.12 up to 3.7,
+  # uncapped up to 11 rad/s). Along z1, then, exits are slow (<= 0.019 m/s).
   - name: overhead_exit
     singularity: overhead
     samples: 50
     compare_samples: 8
     start: {jitter_rad: 0.2, measure: [0.002, 0.06], exact: 16, match_posture: true}
-    motion: {distance: [0.01, 0.035], angle_deg: [0.0, 80.0], speed: [0.02, 0.3], speed_cap: 0.12}
+    motion: {distance: [0.01, 0.035], angle_deg: [0.0, 80.0], speed: [0.02, 0.3], speed_cap: 0.1}
     postures: [up, down]
   # In the plane normal to z1 (theta = 90, any azimuth): the arm plane need not turn, so
   # the full speed range is feasible.
@@ -230,7 +230,7 @@ families:
     samples: 25
     compare_samples: 5
     start: {jitter_rad: 0.2, measure: [0.002, 0.06], exact: 9, also_at: [wrist], match_posture: true}
-    motion: {distance: [0.01, 0.035], angle_deg: [0.0, 80.0], speed: [0.02, 0.3], speed_cap: 0.12}
+    motion: {distance: [0.01, 0.035], angle_deg: [0.0, 80.0], speed: [0.02, 0.3], speed_cap: 0.1}
     postures: [up, down]
   # All three at once: stretched straight up with the wrist locked; leave the elbow.
   - name: triple_exit
