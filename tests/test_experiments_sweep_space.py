@@ -250,6 +250,8 @@ families:
         ("baselines: [osc_dls]", "baselines: []", "families[0].compare_samples"),
         ("baselines: [osc_dls]", "baselines: [osc_nothing]", "baselines[0]"),
         ("samples: 2", "samples: 0", "families[0].samples"),
+        ("motion: {", "motion: {reference: [0.0, 0.0], ", "families[0].motion.reference"),
+        ("motion: {", "motion: {reference: [0.0, 0.0, 0.0], ", "families[0].motion.reference"),
         ("    samples: 2\n", "    samples: 2\n    durations: [2.0]\n", "families[0].durations"),
         ("speed: [0.05, 0.1]}", "speed: [0.05, 0.1], settle_s: -1}", "families[0].motion.settle_s"),
     ],

@@ -264,8 +264,10 @@ class _Sampler:
             q0, snap = q_start, locks
         sing = {s.name: s for s in self._analyze(q_start)}[name]
         u = sing.axis
-        a, b = _normal_basis(u)
-        direction = math.cos(d.theta) * u + math.sin(d.theta) * (
+        ref = np.asarray(family.motion.reference, float) if family.motion.reference else u
+        ref = ref / np.linalg.norm(ref)
+        a, b = _normal_basis(ref)
+        direction = math.cos(d.theta) * ref + math.sin(d.theta) * (
             math.cos(d.phi) * a + math.sin(d.phi) * b
         )
         rotational = sing.kind == "rotational"
@@ -462,7 +464,7 @@ def _params(
     family, d = sample.family, sample.draws
     extra = {}
     m = family.motion
-    if m.kind != "move" or m.speed or family.start.also_at:
+    if m.kind != "move" or m.speed or family.start.also_at or m.reference:
         # Beyond the original schema (rows of older specs keep their exact fields).
         cos = float(np.clip(motion.direction @ start.axis, -1.0, 1.0))
         extra = {

@@ -89,6 +89,11 @@ class Motion:
             ``cross`` (the geometry sets them).
         angle_deg: [min, max] of the angle θ between the motion and u (0 = along u);
             unused by ``cross`` and a Type 2 ``enter``.
+        reference: θ is measured from this W direction instead of u (3 values, any
+            length; empty = u): e.g. ``[0, 0, -1]``, straight down, to leave the elbow
+            lock of the arm stretched upright while staying on the overhead lock (−u
+            there points into the cylinder of radius d3 about axis 1 that the wrist
+            centre cannot enter).
         move_fraction: the motion ends at this fraction of the duration, then holds
             (unused when ``speed`` is given).
         speed: [min, max] of the mean speed of the motion (m/s of the wrist centre, or
@@ -112,6 +117,7 @@ class Motion:
     distance: typing.List[float] = dataclasses.field(default_factory=lambda: [-0.05, 0.05])
     angle_deg: typing.List[float] = dataclasses.field(default_factory=lambda: [0.0, 0.0])
     move_fraction: float = 0.75
+    reference: typing.List[float] = dataclasses.field(default_factory=list)
     speed: typing.List[float] = dataclasses.field(default_factory=list)
     speed_cap: float = 0.0
     settle_s: float = 0.4
@@ -365,6 +371,11 @@ def _validate_start_and_motion(bad: Complain, key: str, f: Family) -> None:
     if not (math.isfinite(m.move_fraction) and 0 < m.move_fraction <= 1):
         bad(f"{key}.motion.move_fraction", f"must be in (0, 1], got {m.move_fraction}")
     _validate_locks_and_kind(bad, key, f)
+    ref = m.reference
+    if ref and (
+        len(ref) != 3 or not all(math.isfinite(x) for x in ref) or not math.hypot(*ref) > 1e-9
+    ):
+        bad(f"{key}.motion.reference", f"needs 3 finite values, not all 0 (W), got {ref}")
     if m.speed:
         _check_range(bad, f"{key}.motion.speed", m.speed, 0.0, math.inf)
         if not m.speed[0] > 0:

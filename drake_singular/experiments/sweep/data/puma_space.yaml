@@ -209,9 +209,11 @@ families:
     start: {jitter_rad: 0.2, measure: [0.005, 0.15], exact: 7, also_at: [elbow]}
     motion: {distance: [0.1, 0.4], angle_deg: [90.0, 90.0], speed: [0.2, 1.5]}
     postures: [up, down]
-  # Elbow and overhead: the arm stretched straight up (q2 = 90 deg); leave inward
-  # (downward), within 15 deg of u: a larger angle has a component along z1, which at the
-  # overhead lock obeys the overhead exits' sqrt law.
+  # Elbow and overhead: the arm stretched straight up (q2 = 90 deg); leave the elbow lock
+  # straight down, staying on the overhead lock (the wrist centre keeps its distance d3
+  # from axis 1). Not along -u: that points from the wrist centre to the shoulder point,
+  # 10 deg off vertical towards axis 1, into the cylinder of radius d3 the wrist centre
+  # cannot enter (a first sample ended 8-22 mm off that unreachable target).
   - name: elbow_overhead_exit
     singularity: elbow
     samples: 25
@@ -222,7 +224,7 @@ families:
       measure: [0.002, 0.06]
       exact: 9
       also_at: [overhead]
-    motion: {distance: [-0.12, -0.03], angle_deg: [0.0, 15.0], speed: [0.05, 0.3], speed_cap: 0.3}
+    motion: {distance: [0.03, 0.12], reference: [0.0, 0.0, -1.0], speed: [0.05, 0.3], speed_cap: 0.5}
     postures: [up, down]
   # Overhead and wrist: translate along or off z1 with the wrist locked.
   - name: overhead_wrist_exit
@@ -232,7 +234,8 @@ families:
     start: {jitter_rad: 0.2, measure: [0.002, 0.06], exact: 9, also_at: [wrist], match_posture: true}
     motion: {distance: [0.01, 0.035], angle_deg: [0.0, 80.0], speed: [0.02, 0.3], speed_cap: 0.1}
     postures: [up, down]
-  # All three at once: stretched straight up with the wrist locked; leave the elbow.
+  # All three at once: stretched straight up with the wrist locked; leave the elbow
+  # straight down (as elbow_overhead_exit).
   - name: triple_exit
     singularity: elbow
     samples: 25
@@ -243,7 +246,7 @@ families:
       measure: [0.002, 0.06]
       exact: 9
       also_at: [overhead, wrist]
-    motion: {distance: [-0.12, -0.03], angle_deg: [0.0, 15.0], speed: [0.05, 0.3], speed_cap: 0.3}
+    motion: {distance: [0.03, 0.12], reference: [0.0, 0.0, -1.0], speed: [0.05, 0.3], speed_cap: 0.5}
     postures: [up, down]
   # ------------------------------------------------- crossings along joint-space lines
   # The analytic model's controller on joint-space lines through each lock (the desired
