@@ -343,9 +343,9 @@ def test_new_families_run_and_do_what_they_say(tmp_path):
     assert set(MOTION_KINDS) == {"move", "enter", "cross", "overreach"}
 
 
-def _required_joint_rates(sampler, case, dt=0.004):
-    """Peak |q̇| (rad/s, per joint) the desired motion itself needs: inverse kinematics
-    (Levenberg–Marquardt from the previous solution) along the desired pose trajectory."""
+def _ik_path(sampler, case, dt=0.004):
+    """q (rad) along the desired pose trajectory every ``dt`` s to the end of the motion:
+    inverse kinematics (Levenberg–Marquardt from the previous solution)."""
     from pydrake.common.eigen_geometry import AngleAxis
     from pydrake.multibody.tree import JacobianWrtVariable
 
@@ -359,7 +359,7 @@ def _required_joint_rates(sampler, case, dt=0.004):
     )
     q = sampler.model.snap_to(case.scenario.q0, case.scenario.snap_to)
     traj = build_trajectory(case.scenario, plant, q)
-    peak = np.zeros(6)
+    path = [q]
     for t in np.arange(dt, case.scenario.waypoints[-1].time + dt, dt):
         X_d, q_next = traj.GetPose(min(t, traj.end_time())), q.copy()
         for _ in range(30):
@@ -373,16 +373,41 @@ def _required_joint_rates(sampler, case, dt=0.004):
                 ctx, JacobianWrtVariable.kV, frame, np.zeros(3), W, W
             )
             q_next = q_next + np.linalg.solve(J.T @ J + 1e-6 * np.eye(6), J.T @ e)
-        peak = np.maximum(peak, np.abs(q_next - q) / dt)
+        path.append(q_next)
         q = q_next
-    return peak
+    return np.array(path)
+
+
+def _required_joint_rates(sampler, case, dt=0.004):
+    """Peak |q̇| (rad/s, per joint) the desired motion itself needs (:func:`_ik_path`)."""
+    return np.abs(np.diff(_ik_path(sampler, case, dt), axis=0)).max(axis=0) / dt
+
+
+@pytest.mark.parametrize("family", ["elbow_exit_fast_up", "elbow_exit_fast_down"])
+def test_the_longest_fast_elbow_exits_stay_out_of_the_joint_limit_buffers(space, sampler, family):
+    # Leaving the stretched elbow with the orientation held turns q5 by up to 0.6 rad (up on
+    # the elbow-up side): each posture's family starts q5 where its longest exits keep every
+    # joint outside the 5° buffer in which the limit level holds it (from q5 = 1.1 elbow-up,
+    # 6 of 40 ended 2-51 mm off a target the limits made unreachable).
+    from drake_singular.laws.joint_space import DEFAULT_LIMIT_BUFFER
+
+    _, cases = space
+    mine = [c for c in ours(cases) if c.params["family"] == family]
+    longest = sorted(mine, key=lambda c: c.params["motion_distance"])[:3]  # most negative
+    lo = sampler.plant.GetPositionLowerLimits()
+    hi = sampler.plant.GetPositionUpperLimits()
+    for c in longest:
+        path = _ik_path(sampler, c, dt=0.01)
+        margin = np.minimum(path - lo, hi - path).min()
+        assert margin > DEFAULT_LIMIT_BUFFER, (c.case_id, np.degrees(margin))
 
 
 @pytest.mark.parametrize(
     "family",
     [
         "elbow_exit_slow",
-        "elbow_exit_fast",
+        "elbow_exit_fast_up",
+        "elbow_exit_fast_down",
         "elbow_enter_slow",
         "elbow_enter_fast",
         "overhead_exit",

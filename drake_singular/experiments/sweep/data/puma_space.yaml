@@ -30,6 +30,10 @@ families:
   # So the fastest elbow exits run at ~0.22 m/s (20 cm); longer ones bend q3 so far, the
   # orientation held, that q5 passes near 0 (a wrist flip the exit did not ask for).
   # The long (fast) exits and entries start with q5 = 1.1 rad (else 0.6) for that reason.
+  # That is the elbow-down side: elbow-up, the same exit turns q5 the other way, by up to
+  # +0.6 rad, and from 1.1 +- 0.2 six of 40 up-exits needed q5 inside its 5 deg limit buffer
+  # (1.66 of 1.75 rad), where the limit level holds it: 2.4-51 mm off at the end, a target
+  # the joint limits make unreachable. So the fast up-exits start at q5 = 0.7 (max 1.5 rad).
   - name: elbow_exit_slow
     singularity: elbow
     samples: 45
@@ -37,13 +41,20 @@ families:
     start: {jitter_rad: 0.2, measure: [0.002, 0.06], exact: 14}
     motion: {distance: [-0.04, -0.01], angle_deg: [0.0, 75.0], speed: [0.02, 0.06], speed_cap: 0.5}
     postures: [up, down]
-  - name: elbow_exit_fast
+  - name: elbow_exit_fast_up
+    singularity: elbow
+    samples: 40
+    compare_samples: 8
+    start: {q0: [0.0, 0.3, -1.52, 0.0, 0.7, 0.0], jitter_rad: 0.2, measure: [0.002, 0.06], exact: 14}
+    motion: {distance: [-0.2, -0.08], angle_deg: [0.0, 75.0], speed: [0.1, 0.3], speed_cap: 0.5}
+    postures: [up]
+  - name: elbow_exit_fast_down
     singularity: elbow
     samples: 40
     compare_samples: 8
     start: {q0: [0.0, 0.3, -1.52, 0.0, 1.1, 0.0], jitter_rad: 0.2, measure: [0.002, 0.06], exact: 14}
     motion: {distance: [-0.2, -0.08], angle_deg: [0.0, 75.0], speed: [0.1, 0.3], speed_cap: 0.5}
-    postures: [up, down]
+    postures: [down]
   # Enter the lock from outside its neighbourhood: outward along or up to 45 deg off u
   # until full reach, orientation held, stopping at s_e = 0. The reach deficit is about
   # 0.58 s_e^2 (m): 4-19 mm from s_e = 0.08-0.18 m, 23-52 mm from 0.2-0.3 m. Arriving
