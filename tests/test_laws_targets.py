@@ -148,3 +148,52 @@ def test_type2_gate_is_a_smoothstep_in_the_demand(wrist):
     # C¹: no step in value, slope bounded by the smoothstep's 1.5 / turn_speed
     dk = scale[1] - scale[0]
     assert np.max(np.abs(np.diff(alpha))) <= 1.5 / TURN_SPEED * dk * (1 + 1e-9)
+
+
+def _elbow_like(measure: float):
+    from drake_singular.singularities import TRANSLATIONAL, Singularity
+
+    return Singularity(
+        name="elbow", type=1, measure=measure, gradient=np.array([0.0, 0.4, 0.1, 0, 0, 0]),
+        epsilon=0.04, direction=np.r_[0, 0, 0, 1.0, 0, 0], kind=TRANSLATIONAL, measure_bias=0.0,
+    )  # fmt: skip
+
+
+def test_a_mapped_target_crossing_the_reach_sphere_fades_its_feedforward_in_time():
+    """The elbow's map s_d = √(k·d) (d: distance to the reach sphere) for a desired point
+    that reaches the sphere at speed v: in the last ticks s_d drops by millimetres, and
+    beyond the sphere the map gives (0, 0, 0). The feedforward (ṡ_d, s̈_d) fades with the
+    time to the lock, |s_d|/|ṡ_d|, so it changes by a few % of its clip per tick instead of
+    dropping from the clip to 0 at once."""
+    from drake_singular.laws.targets import signed_type1_target
+    from drake_singular.laws.tracking import ControllerGains
+
+    gains, k, v, dt = ControllerGains(), 0.1, 0.28, 1e-3  # m, m/s, s
+    t_cross = 0.02
+    out = []
+    for t in np.arange(0.0, 0.03, dt):
+        d = v * (t_cross - t)
+        if d <= 0.0:
+            tgt = (0.0, 0.0, 0.0)
+        else:
+            s = math.sqrt(k * d)
+            tgt = (s, -k * v / (2 * s), -((k * v) ** 2) / (4 * s**3))
+        out.append(signed_type1_target(_elbow_like(-0.012), tgt, gains, {}, mapped=True))
+    ff = np.array([(o[1], o[2]) for o in out])
+    cmd = gains.kd_measure * ff[:, 0] + ff[:, 1]  # the feedforward part of the task's s̈
+    steps = np.abs(np.diff(cmd))
+    unfaded = [signed_type1_target(_elbow_like(-0.012), (0.0059, -3.26, -2170.0), gains, {})]
+    clip = gains.kd_measure * abs(unfaded[0][1]) + abs(unfaded[0][2])
+    assert steps.max() < 0.25 * clip  # 1/s²: no drop from the clip to 0 in one tick
+    assert abs(cmd[-1]) == 0.0 and abs(cmd[0]) > 0.5 * clip  # full far away, 0 beyond
+
+
+def test_rate_control_targets_are_not_time_faded():
+    from drake_singular.laws.targets import signed_type1_target
+    from drake_singular.laws.tracking import ControllerGains
+
+    gains = ControllerGains()
+    tgt = (0.0021, 0.3, 0.0)  # rate control leaving the lock at 0.3 m/s per unit
+    a = signed_type1_target(_elbow_like(0.002), tgt, gains, {}, mapped=False)
+    b = signed_type1_target(_elbow_like(0.002), tgt, gains, {}, mapped=True)
+    assert a[1] > b[1] > 0.0

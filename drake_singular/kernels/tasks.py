@@ -75,7 +75,8 @@ def strategy_tasks(
         if sf[i, SF_TYPE] == 1.0:
             gn = math.sqrt(grad[i] @ grad[i])
             tgt = t1[i].copy()
-            if tgt[0] == 0.0:
+            mapped = tgt[0] != 0.0
+            if not mapped:
                 catchup = (Fstar - A_d) / Kd + V - V_d
                 type1_rate_targets(c, rot, s, gn, sf[i, SF_REACH], V_d, catchup, cfg, dt, tgt)
             leaving = tgt[2] > 0.0 and abs(s) < 0.1 * eps
@@ -90,6 +91,10 @@ def strategy_tasks(
             sdd_d = min(max(sdd_d, -acc_max), acc_max)
             if sd_d * s_d < 0.0:
                 sd_d *= min(1.0, abs(s_d) / (0.1 * eps))
+            rate = abs(tgt[2])  # the map's: the time the target is from the lock
+            if mapped and rate > 0.0:
+                ff = min(1.0, 0.5 * cfg[KD_MEAS] * abs(s_d) / rate)
+                sd_d, sdd_d = ff * sd_d, ff * sdd_d
             s_dot = grad[i] @ v
             st_J[i, 0] = grad[i]
             st_x[i, 0] = sdd_d + cfg[KD_MEAS] * (sd_d - s_dot) + cfg[KP_MEAS] * (s_d - s)

@@ -288,10 +288,11 @@ def _type1_target(
     gains = config.gains
     X_d, V_d, A_d = desired.X, desired.V, desired.A
     tgt = type1_targets(s.name, X_d.translation(), V_d[3:], A_d[3:], 1.0)
+    mapped = tgt is not None
     if tgt is None:
         catchup = (Fstar - A_d) / Kd + terms.V_WE - V_d
         tgt = type1_rate_targets(s, V_d, catchup, gains, config.dt)
-    s_d, sd_d, sdd_d = signed_type1_target(s, tgt, gains, config.postures)
+    s_d, sd_d, sdd_d = signed_type1_target(s, tgt, gains, config.postures, mapped)
     if config.velocity_limits is not None:  # leaving at no more than the joints allow
         k = measure_rate_scale(s.gradient, sd_d, config.velocity_limits)
         if k < 1.0:
