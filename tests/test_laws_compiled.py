@@ -155,3 +155,77 @@ def test_the_plant_terms_are_evaluated_once_per_step(monkeypatch):
     steps = 100
     sim.AdvanceTo(steps * sc.time_step)
     assert steps <= len(calls) <= steps + 1, len(calls)
+
+
+@pytest.mark.parametrize("names", SNAP_SETS, ids=label)
+@settings(max_examples=15, **SETTINGS)
+@given(
+    q_raw=vectors(6, -1.0, 1.0),
+    off=vectors(6, -0.5, 0.5),
+    v=vectors(6, -0.3, 0.3),
+    offset=vectors(3, -0.01, 0.01),
+    rotation=vectors(3, -0.05, 0.05),
+    V=vectors(6, -0.1, 0.1),
+    A=vectors(6, -1.0, 1.0),
+    held=__import__("hypothesis").strategies.lists(held_direction(), min_size=3, max_size=3),
+)
+def test_held_without_torques_equals_the_ticks_bit_for_bit(
+    pair, puma, names, q_raw, off, v, offset, rotation, V, A, held
+):
+    """The periodic update's held directions computed without the torques (outside every
+    neighbourhood) are the full tick's, bit for bit; elsewhere it runs the tick."""
+    c, ctx = pair.compiled, pair.ctx[pair.compiled]
+    q = puma.model.snap_to(np.asarray(q_raw, float), names) + off
+    fix(c, ctx, np.r_[q, v], desired(pose(c, q), offset, rotation, 1.0), V, A)
+    ctx.SetDiscreteState(held_array(held).reshape(-1))
+    compiled = c._compiled
+    assert compiled.tick.is_out_of_date(ctx)
+    got = np.array(compiled.held(ctx))
+    want = np.array(compiled.buffers(ctx).held)
+    assert np.array_equal(got, want) and np.array_equal(np.signbit(got), np.signbit(want))
+
+
+def test_the_held_update_without_torques_changes_no_result(monkeypatch):
+    """Closed loop: with the held-only update (the tick runs once per step outside the
+    neighbourhoods) every logged value equals the run where the update evaluates the
+    whole tick, bit for bit."""
+    from drake_singular.scenarios.run import run_scenario
+
+    logs, counts = [], []
+    for allow in (True, False):
+        law_held = CompiledChangKhatibLaw.held_into
+        calls = {"held": 0}
+
+        def held_into(self, *a, allow=allow, law_held=law_held, calls=calls):
+            calls["held"] += 1
+            return law_held(self, *a) if allow else False
+
+        monkeypatch.setattr(CompiledChangKhatibLaw, "held_into", held_into)
+        logs.append(run_scenario("line_through_wrist").log)
+        counts.append(calls["held"])
+    assert counts[0] > 0
+    for key in logs[0]:
+        a, b = np.asarray(logs[0][key]), np.asarray(logs[1][key])
+        assert a.shape == b.shape and np.array_equal(a, b), key
+
+
+def test_held_update_runs_the_tick_where_a_joint_level_acts(pair, puma_plant, monkeypatch):
+    """A joint inside its limit buffer (the tick hands over to the numpy law): the
+    held-only update declines and the update reads the (numpy) tick's held directions."""
+    from drake_singular.laws.joint_space import DEFAULT_LIMIT_BUFFER
+
+    c, ctx = pair.compiled, pair.ctx[pair.compiled]
+    lo = puma_plant.GetPositionLowerLimits()
+    q = np.array([0.0, lo[1] + 0.5 * DEFAULT_LIMIT_BUFFER, -1.0, 0.3, 0.6, 0.1])
+    fix(c, ctx, np.r_[q, np.zeros(6)], pose(c, q), np.zeros(6), np.zeros(6))
+    ctx.SetDiscreteState(np.zeros(9))
+    answers = []
+    original = CompiledChangKhatibLaw.held_into
+    monkeypatch.setattr(
+        CompiledChangKhatibLaw,
+        "held_into",
+        lambda self, *a: (answers.append(original(self, *a)), answers[-1])[1],
+    )
+    got = np.array(c._compiled.held(ctx))
+    assert answers == [False]
+    assert np.array_equal(got, c._compiled.buffers(ctx).held)

@@ -29,12 +29,25 @@ class TickBuffers:
     """One tick's outputs (views of ``out``) and the kernels' scratch for one Context.
 
     Attributes (SI, W): tau, tau_unclipped, clipped (n); task_error (6); measures,
-    active, weights (k); directions (k×6); held (k×3); finite, fault (bool).
+    active, weights (k); directions (k×6, and ``directions_flat`` 6k); held (k×3);
+    finite, fault (bool). Scratch: sf, grad, djac, t1 and ``ws`` (the per-call copies of
+    kernels.held, for ``nq`` positions, default n).
     """
 
-    __slots__ = ("out", *OUTPUT_FIELDS, "finite", "fault", "sf", "grad", "djac", "t1")
+    __slots__ = (
+        "out",
+        *OUTPUT_FIELDS,
+        "directions_flat",
+        "finite",
+        "fault",
+        "sf",
+        "grad",
+        "djac",
+        "t1",
+        "ws",
+    )
 
-    def __init__(self, n: int, k: int):
+    def __init__(self, n: int, k: int, nq: int | None = None):
         off = L.out_offsets(n, k)
         self.out = np.zeros(off["size"][1])
 
@@ -49,7 +62,8 @@ class TickBuffers:
         self.measures = view("measures")
         self.active = view("active")
         self.weights = view("weights")
-        self.directions = view("directions").reshape(k, 6)
+        self.directions_flat = view("directions")
+        self.directions = self.directions_flat.reshape(k, 6)
         self.held = view("held").reshape(k, 3)
         self.finite = True
         self.fault = False
@@ -57,6 +71,7 @@ class TickBuffers:
         self.grad = np.zeros((k, n))
         self.djac = np.zeros((k, 3, n))
         self.t1 = np.zeros((k, 4))
+        self.ws = np.zeros(ws_size(n if nq is None else nq, n, k))
 
     def copy_from(self, other: object) -> None:
         """The outputs and flags of ``other`` (a TickBuffers or a TickResult) into self."""
@@ -64,6 +79,21 @@ class TickBuffers:
             getattr(self, name)[...] = getattr(other, name)
         self.finite = bool(other.finite)
         self.fault = bool(other.fault)
+
+
+def ws_size(nq: int, n: int, k: int) -> int:
+    """Length of a ``ws`` array (layout: kernels.held)."""
+    return nq + n + 9 + 3 + 3 * k + 9 + 3
+
+
+def pack_joint_check(
+    rate_binds, damping, lo_edge, hi_edge, cat_gain, cat_max, kd_rows, eps, limit_fraction
+) -> np.ndarray:
+    """The ``jc`` array (layout: kernels.held)."""
+    lf = np.asarray(limit_fraction, dtype=float).reshape(-1)
+    head = np.array([1.0 if rate_binds else 0.0, float(damping), float(lf.shape[0])])
+    parts = (head, lo_edge, hi_edge, cat_gain, cat_max, kd_rows, eps, lf)
+    return np.concatenate([np.asarray(a, dtype=float).reshape(-1) for a in parts])
 
 
 def pack_gains(gains: object, dt: float) -> np.ndarray:

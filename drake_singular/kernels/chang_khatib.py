@@ -15,6 +15,7 @@ import numpy as np
 from numba import njit
 
 from drake_singular.kernels.blend import blended_torques
+from drake_singular.kernels.held import FINITE, NEEDS_ORACLE, held_without_torques, joint_check
 from drake_singular.kernels.layout import BLEND, KD_NULL, KD_ORI, KD_POS, SF_DIR, SF_EPS, SF_MEAS
 from drake_singular.kernels.linalg import mass_matrix_inverse
 from drake_singular.kernels.opspace import osc_torques
@@ -144,40 +145,49 @@ def finish(tau, g, A, v, kd_null, limits, e, out):
 
 
 @njit(cache=True, error_model="numpy")
-def puma_tick(
-    A,
-    b,
-    g,
-    J,
-    Jdotv,
-    R,
-    p,
-    q,
-    v,
-    R_d,
-    p_d,
-    V_d,
-    A_d,
-    held,
-    pc,
-    idx,
-    cfg,
-    postures,
-    excluded,
-    limits,
-    sf,
-    grad,
-    djac,
-    t1,
-    out,
-):
-    """:func:`law` with the analytic PUMA model: the analysis
-    (:func:`~drake_singular.kernels.puma560.puma_analysis`) from J and the pose of
-    this tick, the elbow's Type 1 target from the desired wrist-centre motion."""
+def puma_tick(x, X_d, V_d, A_d, held_in, A, b, g, J, Jdotv, X_WE, pc, idx, cfg, postures,
+              excluded, limits, jc, ws, sf, grad, djac, t1, out, mode):  # fmt: skip
+    """One controller tick with the analytic PUMA model, from the controller's arrays as
+    Drake gives them: the state x = [q; v], the desired pose X_d and the pose X_WE of Ep
+    (4×4), V_d, A_d, the held directions (3k, flat), the plant terms A, b = C v,
+    g = −τ_g, J, J̇v; constants pc, idx, cfg, postures, excluded, limits and ``jc``
+    (kernels.buffers.pack_joint_check); scratch ``ws`` (kernels.buffers.ws_size), sf, grad,
+    djac, t1; outputs into ``out``.
+
+    Runs the analysis (:func:`~drake_singular.kernels.puma560.puma_analysis`) from J and
+    X_WE, the elbow's Type 1 target from the desired wrist-centre motion, then with
+    ``mode`` 0 :func:`law` and the joint-space check (returns FINITE | NEEDS_ORACLE bits
+    of kernels.held), with ``mode`` 1 only the held directions where they follow
+    without torques (kernels.held.held_without_torques: HELD_READY, or 0)."""
+    n, k = grad.shape[1], sf.shape[0]
+    nq = x.shape[0] - n
+    q, v = ws[0:nq], ws[nq : nq + n]
+    a = nq + n
+    R_d = ws[a : a + 9].reshape((3, 3)).T  # column-major, as Drake's matrices
+    p_d = ws[a + 9 : a + 12]
+    held = ws[a + 12 : a + 12 + 3 * k].reshape((k, 3))
+    a += 12 + 3 * k
+    R = ws[a : a + 9].reshape((3, 3)).T
+    p = ws[a + 9 : a + 12]
+    q[:] = x[0:nq]
+    v[:] = x[nq : nq + n]
+    for i in range(3):
+        p_d[i] = X_d[i, 3]
+        p[i] = X_WE[i, 3]
+        for j in range(3):
+            R_d[i, j] = X_d[i, j]
+            R[i, j] = X_WE[i, j]
+    for i in range(k):
+        for j in range(3):
+            held[i, j] = held_in[3 * i + j]
     puma_analysis(pc, idx, J, R, p, q, v, sf, grad, djac)
     t1[:, :] = 0.0
     elbow_targets(pc, p_d, V_d[3:6].copy(), A_d[3:6].copy(), t1[0])
-    return law(
+    if mode == 1:
+        return held_without_torques(
+            J, R, p, q, v, R_d, p_d, V_d, A_d, held, sf, grad, djac, t1, cfg, postures, jc, out
+        )
+    finite = law(
         A,
         b,
         g,
@@ -201,3 +211,7 @@ def puma_tick(
         limits,
         out,
     )
+    code = FINITE if finite else 0
+    if joint_check(jc, q, J, V_d, A_d, out, n, k):
+        code |= NEEDS_ORACLE
+    return code

@@ -27,10 +27,10 @@ from numba.core.errors import NumbaPerformanceWarning
 from pydrake.multibody.tree import JacobianWrtVariable
 
 from drake_singular.kernels import layout as L
-from drake_singular.kernels.buffers import TickBuffers, pack_gains
+from drake_singular.kernels.buffers import TickBuffers, pack_gains, pack_joint_check
 from drake_singular.kernels.chang_khatib import puma_tick as _puma_tick
+from drake_singular.kernels.held import FINITE, HELD_READY, NEEDS_ORACLE
 from drake_singular.kernels.inputs import check_inputs
-from drake_singular.kernels.joint_space import needs_joint_levels as _needs_joint_levels
 from drake_singular.laws.base import LawSetup
 from drake_singular.laws.chang_khatib import ChangKhatibLaw, ControllerGains
 from drake_singular.singularities.puma560 import PUMA560_JOINT_NAMES, Puma560Singularities
@@ -46,10 +46,7 @@ warnings.filterwarnings(
 __all__ = ["BAD_INPUT_PORT", "CompiledChangKhatibLaw", "puma_constants", "warm_up"]
 
 #: The compiled tick (a numba Dispatcher; typed here for the callers).
-puma_tick: Callable[..., bool] = _puma_tick
-
-#: The compiled joint-space check (a numba Dispatcher).
-needs_joint_levels: Callable[..., bool] = _needs_joint_levels
+puma_tick: Callable[..., int] = _puma_tick
 
 #: The input port named by check_inputs' code (the numpy path's ValueError names it too).
 BAD_INPUT_PORT = {
@@ -83,7 +80,8 @@ class CompiledChangKhatibLaw(ChangKhatibLaw):
         self._pack_joint_space()
 
     def _pack_joint_space(self) -> None:
-        """The arrays of the joint-space check (:meth:`needs_oracle`)."""
+        """The constants of the compiled joint-space check (``jc``, kernels.held): where
+        it holds, the tick runs the numpy law instead (:meth:`tick_into`)."""
         cfg, n = self.config, self.n
         lim, vel = cfg.joint_limits, cfg.velocity_limits
         self.lo_edge = np.full(n, -np.inf) if lim is None else lim.lower + lim.buffer
@@ -104,6 +102,10 @@ class CompiledChangKhatibLaw(ChangKhatibLaw):
         self.rate_binds = bool(
             vel is not None and g.max_measure_rate > float(np.min(vel.fraction * vel.limits))
         )
+        self.jc = pack_joint_check(
+            self.rate_binds, self.speed_damping, self.lo_edge, self.hi_edge, self.cat_gain,
+            self.cat_max, self.kd_rows, self.eps, self.limit_fraction,
+        )  # fmt: skip
 
     @classmethod
     def from_setup(cls, setup: LawSetup) -> ChangKhatibLaw:  # type: ignore[override]
@@ -119,9 +121,9 @@ class CompiledChangKhatibLaw(ChangKhatibLaw):
         # (no posture level and signed measures here: the conditions above)
         return cls(puma=puma, names=tuple(model.names), **ChangKhatibLaw.setup_kwargs(setup))
 
-    def new_buffers(self) -> TickBuffers:
-        """One Context's output buffers."""
-        return TickBuffers(self.n, self.k)
+    def new_buffers(self, nq: int | None = None) -> TickBuffers:
+        """One Context's buffers (``nq`` positions in the state, default n)."""
+        return TickBuffers(self.n, self.k, nq)
 
     @staticmethod
     def bad_input(x: Any, V_d: Any, A_d: Any, X_d: np.ndarray) -> str | None:
@@ -129,30 +131,36 @@ class CompiledChangKhatibLaw(ChangKhatibLaw):
         orthonormal to 1e-6), or None."""
         return BAD_INPUT_PORT.get(int(check_inputs(x, V_d, A_d, X_d)))
 
-    def tick_into(self, buf: TickBuffers, terms: tuple, q: Any, v: Any, desired: tuple) -> None:
-        """One tick into ``buf`` from the plant terms ``(A, b, g, J, J̇v, R_WE, p_WE)`` of
-        Ep, the state (q, v) and ``desired`` = (R_d, p_d, V_d, A_d, held)."""
-        R_d, p_d, V_d, A_d, held = desired
-        buf.finite = puma_tick(
-            *terms, q, v, R_d, p_d, V_d, A_d, held, self.pc, self.idx, self.cfg,
-            self.postures, self.excluded, self.limits, buf.sf, buf.grad, buf.djac, buf.t1,
-            buf.out,
+    def tick_into(
+        self, buf: TickBuffers, x: Any, X_d: Any, V_d: Any, A_d: Any, held: Any, terms: tuple
+    ) -> bool:
+        """One tick into ``buf`` from the state x = [q; v], the desired pose X_d (4×4),
+        V_d, A_d, the held directions (3k, flat) and the plant terms ``(A, b, g, J, J̇v,
+        X_WE)`` of Ep (X_WE 4×4). Returns whether the tick needs the joint-space levels
+        the kernels do not compute (a joint in its limit buffer, or a command to scale to
+        the velocity limits): then the caller runs the numpy law for it instead."""
+        code = puma_tick(
+            x, X_d, V_d, A_d, held, *terms, self.pc, self.idx, self.cfg, self.postures,
+            self.excluded, self.limits, self.jc, buf.ws, buf.sf, buf.grad, buf.djac, buf.t1,
+            buf.out, 0,
         )  # fmt: skip
+        buf.finite = bool(code & FINITE)
         buf.fault = False
+        return bool(code & NEEDS_ORACLE)
 
-    def needs_oracle(self, buf: TickBuffers, q: Any, J: Any, V_d: Any, A_d: Any) -> bool:
-        """Whether the tick in ``buf`` needs the joint-space levels the kernels do not
-        compute (a joint in its limit buffer, or a command to scale to the velocity
-        limits): then the controller runs the numpy law for this tick instead."""
-        if self.rate_binds and bool((buf.weights > 0.0).any()):
-            return True
-        return bool(
-            needs_joint_levels(
-                q, self.lo_edge, self.hi_edge, J, V_d, A_d, buf.task_error, self.cat_gain,
-                self.cat_max, self.kd_rows, buf.directions, buf.measures, self.eps,
-                self.limit_fraction, self.speed_damping,
-            )
+    def held_into(
+        self, buf: TickBuffers, x: Any, X_d: Any, V_d: Any, A_d: Any, held: Any, terms: tuple
+    ) -> bool:
+        """The held directions of the tick at these arguments (:meth:`tick_into`'s) into
+        ``buf.held`` without its torques, where they follow from the singularities alone
+        (no strategy weight > 0, no joint-space level acting); returns whether they did
+        (else ``buf`` holds partial values and the caller needs the full tick)."""
+        code = puma_tick(
+            x, X_d, V_d, A_d, held, *terms, self.pc, self.idx, self.cfg, self.postures,
+            self.excluded, self.limits, self.jc, buf.ws, buf.sf, buf.grad, buf.djac, buf.t1,
+            buf.out, 1,
         )  # fmt: skip
+        return bool(code & HELD_READY)
 
     def hold_into(self, buf: TickBuffers, g: Any, A: Any, v: Any, held: np.ndarray) -> None:
         """The ``on_invalid_input="hold"`` result (gravity plus joint damping) into buf."""
@@ -210,18 +218,23 @@ def warm_up() -> float:
     pc[[L.PC_A2, L.PC_A3, L.PC_D3, L.PC_D4, L.PC_L3]] = (0.43, 0.02, 0.15, 0.43, 0.43)
     pc[L.PC_EPS : L.PC_EPS + 3] = 0.1
     pc[L.PC_SIGN : L.PC_SIGN + 3] = 1.0
-    # Drake's layouts (column-major matrices): the specialization the controller runs
+    # Drake's layouts: column-major matrices (GetAsMatrix4 too), C vectors, and the held
+    # discrete state read-only: the specialization the controller runs
     J = np.asfortranarray(rng.standard_normal((6, n)))
     A = np.asfortranarray(J.T @ J + np.eye(n))
-    R, p, z = np.eye(3, order="F"), np.ones(3), np.zeros(n)
-    terms = (A, z.copy(), z.copy(), J, np.zeros(6), R, p)
-    desired = (np.eye(3, order="F"), p.copy(), np.zeros(6), np.zeros(6), np.zeros((k, 3)))
+    X, z = np.eye(4, order="F"), np.zeros(n)
+    held = np.zeros(3 * k)
+    held.setflags(write=False)
+    jc = pack_joint_check(
+        False, 1e-3, np.full(n, -1.0), np.full(n, 1.0), np.ones(6), np.ones(2), np.ones(6),
+        np.full(k, 0.1), np.full(n, 3.0),
+    )  # fmt: skip
     cfg = pack_gains(ControllerGains(), 1e-3)
-    puma_tick(*terms, z + 0.3, z.copy(), *desired, pc, np.arange(n, dtype=np.int64), cfg,
-              np.ones(k), np.zeros(0, np.int64), np.full(n, 100.0), buf.sf, buf.grad,
-              buf.djac, buf.t1, buf.out)  # fmt: skip
+    x = np.r_[z + 0.3, z]
+    for mode in (0, 1):
+        puma_tick(x, X.copy(order="F"), np.zeros(6), np.zeros(6), held, A, z.copy(), z.copy(),
+                  J, np.zeros(6), X.copy(order="F"), pc, np.arange(n, dtype=np.int64), cfg,
+                  np.ones(k), np.zeros(0, np.int64), np.full(n, 100.0), jc, buf.ws, buf.sf,
+                  buf.grad, buf.djac, buf.t1, buf.out, mode)  # fmt: skip
     check_inputs(np.zeros(2 * n), np.zeros(6), np.zeros(6), np.eye(4, order="F"))
-    needs_joint_levels(z.copy(), np.full(n, -1.0), np.full(n, 1.0), J, np.zeros(6), np.zeros(6),
-                       np.zeros(6), np.ones(6), np.ones(2), np.ones(6), buf.directions,
-                       buf.measures, np.full(k, 0.1), np.full(n, 3.0), 1e-3)  # fmt: skip
     return time.perf_counter() - t0

@@ -1,11 +1,19 @@
 """The SingularityController's cache entries when its law is compiled
 (:class:`~drake_singular.laws.compiled.CompiledChangKhatibLaw`).
 
-Two entries: the plant terms (A, C v, g, J, J̇v, R_WE, p_WE of Ep — the tick's only
-Drake calls), keyed on the state alone, and the tick, whose value is one Context's
-:class:`~drake_singular.kernels.buffers.TickBuffers`. In a step Drake evaluates the tick
-at two (held, time) pairs for one state (the update, then the loggers after it): the
-terms are computed once. The held-direction update reads the tick's ``held``.
+Two entries: the plant terms (A, C v, g, J, J̇v and the 4×4 pose X_WE of Ep — the
+tick's only Drake calls), keyed on the state alone, and the tick, whose value is one
+Context's :class:`~drake_singular.kernels.buffers.TickBuffers`. In a closed-loop step
+Drake needs the tick's held directions at one (state, held, time) — the periodic update,
+after the plant's step — and the whole tick at the same state with the updated held
+directions and the next time (the loggers, and the plant's next step). The terms are
+computed once for both; where the held directions follow from the singularities alone
+(outside every neighbourhood) the update computes only them (:meth:`CompiledTick.held`),
+as the numpy path does (``held_without_torques``), and the tick runs once per step.
+
+Drake's arrays go to the kernels as Drake returns them (C vectors, column-major
+matrices, the held discrete state read-only): the one specialization ``warm_up``
+compiles; the kernel copies what it needs into per-Context scratch.
 """
 
 from __future__ import annotations
@@ -18,10 +26,13 @@ from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.framework import ValueProducer
 
+from drake_singular.kernels.inputs import check_inputs
 from drake_singular.laws.base import DesiredMotion, TickResult
 from drake_singular.opspace import OpSpaceTerms
+from drake_singular.systems.ports import CONTROLLER_OUTPUTS, port_size
 
 _KV = JacobianWrtVariable.kV
+_FAULT, _NO_FAULT = np.ones(1), np.zeros(1)
 
 
 class _Buffers:
@@ -29,31 +40,31 @@ class _Buffers:
     for the ``on_invalid_input="hold"`` torque (deep-copied with its Context, so cloned
     Contexts never share them)."""
 
-    def __init__(self, law: Any, plant_context: Any):
+    def __init__(self, law: Any, plant_context: Any, nq: int):
         self.law = law
         self.plant_context = plant_context
-        self.result = law.new_buffers()
+        self.nq = nq
+        self.result = law.new_buffers(nq)
 
     def __deepcopy__(self, memo: dict) -> _Buffers:
-        other = _Buffers(self.law, self.plant_context.Clone())
+        other = _Buffers(self.law, self.plant_context.Clone(), self.nq)
         other.result.copy_from(self.result)
         return other
 
 
 class _Terms:
-    """Per-context value of the plant-terms entry: a plant Context and the terms."""
+    """Per-context value of the plant-terms entry: a plant Context, the terms and the
+    scratch of the held-only update (:meth:`CompiledTick.held`)."""
 
-    def __init__(self, plant_context: Any):
+    def __init__(self, plant_context: Any, law: Any, nq: int):
         self.plant_context = plant_context
+        self.law = law
+        self.nq = nq
         self.result: tuple = ()
+        self.held_scratch = law.new_buffers(nq)
 
     def __deepcopy__(self, memo: dict) -> _Terms:
-        return _Terms(self.plant_context.Clone())
-
-
-def _writeable(a: Any) -> np.ndarray:
-    a = np.asarray(a)
-    return a if a.flags.writeable and a.flags.c_contiguous else np.array(a)
+        return _Terms(self.plant_context.Clone(), self.law, self.nq)
 
 
 class CompiledTick:
@@ -65,14 +76,16 @@ class CompiledTick:
         self._system = system
         self._law = law
         self._plant, self._frame_E, self._p, self._nq, self._k = shape
+        self._offset = bool(np.any(self._p))
+        self._W = self._plant.world_frame()
         self._ports = inputs
         self._held_index = held_index
-        plant = self._plant
+        plant, nq = self._plant, self._nq
         state = inputs[0]
         self.terms = system.DeclareCacheEntry(
             "plant terms",
             ValueProducer(
-                allocate=lambda: AbstractValue.Make(_Terms(plant.CreateDefaultContext())),
+                allocate=lambda: AbstractValue.Make(_Terms(plant.CreateDefaultContext(), law, nq)),
                 calc=self._calc_terms,
             ),
             {state.ticket()},
@@ -82,7 +95,9 @@ class CompiledTick:
         self.tick = system.DeclareCacheEntry(
             "singularity control tick",
             ValueProducer(
-                allocate=lambda: AbstractValue.Make(_Buffers(law, plant.CreateDefaultContext())),
+                allocate=lambda: AbstractValue.Make(
+                    _Buffers(law, plant.CreateDefaultContext(), nq)
+                ),
                 calc=self._calc,
             ),
             deps,
@@ -109,57 +124,117 @@ class CompiledTick:
             fault=b.fault,
         )
 
+    def declare_outputs(self, B: np.ndarray) -> None:
+        """Declares the controller's outputs (systems.ports.CONTROLLER_OUTPUTS) on the
+        system, each read from the tick's buffers; ``B`` is the actuation matrix (n×n_u)."""
+        system, tick, k = self._system, self.tick, self._k
+        deps = {tick.ticket()}
+        Bt = B.T
+        if B.shape[0] == B.shape[1] and np.array_equal(B, np.eye(B.shape[0])):
+            # = Bᵀτ bit for bit for a finite τ (+ 0.0 turns −0 into +0, as the product does)
+            def actuation(c: Any, o: Any) -> None:
+                o.SetFromVector(tick.Eval(c).result.tau + 0.0)
+
+            def clipped(c: Any, o: Any) -> None:
+                o.SetFromVector(tick.Eval(c).result.clipped + 0.0)
+
+        else:
+
+            def actuation(c: Any, o: Any) -> None:
+                o.SetFromVector(Bt @ tick.Eval(c).result.tau)
+
+            def clipped(c: Any, o: Any) -> None:
+                o.SetFromVector(Bt @ tick.Eval(c).result.clipped)
+
+        calcs = {
+            "actuation": actuation,
+            "singularity_measures": lambda c, o: o.SetFromVector(tick.Eval(c).result.measures),
+            "singularity_active": lambda c, o: o.SetFromVector(tick.Eval(c).result.active),
+            "singular_directions": lambda c, o: o.SetFromVector(
+                tick.Eval(c).result.directions_flat
+            ),
+            "task_error": lambda c, o: o.SetFromVector(tick.Eval(c).result.task_error),
+            "actuation_clipped": clipped,
+            "input_fault": lambda c, o: o.SetFromVector(
+                _FAULT if tick.Eval(c).result.fault else _NO_FAULT
+            ),
+        }
+        for spec in CONTROLLER_OUTPUTS:
+            size = port_size(spec, n_x=0, n_u=B.shape[1], k=k)
+            system.DeclareVectorOutputPort(
+                spec.name, size, calcs[spec.name], prerequisites_of_calc=deps
+            )
+
+    def held(self, context: Any) -> np.ndarray:
+        """The held directions (k×3) of the tick at ``context``, for the periodic update:
+        the tick's own if it is up to date or needed anyway (a strategy weight > 0, a
+        joint-space level acting, an invalid input), else computed without the torques
+        (equal to the tick's bit for bit: the same kernels on the same arrays)."""
+        if self.tick.is_out_of_date(context):
+            state, X_port, V_port, A_port = self._ports
+            x = state.Eval(context)
+            X_d = X_port.Eval(context).GetAsMatrix4()
+            V_d = V_port.Eval(context)
+            A_d = A_port.Eval(context)
+            if not check_inputs(x, V_d, A_d, X_d):
+                held = context.get_discrete_state(self._held_index).get_value()
+                value = self.terms.Eval(context)
+                scratch = value.held_scratch
+                if self._law.held_into(scratch, x, X_d, V_d, A_d, held, value.result):
+                    return scratch.held
+        return self.buffers(context).held
+
     def _calc_terms(self, context: Any, abstract_value: Any) -> None:
         holder = abstract_value.get_mutable_value()
-        pc, plant, E, p = holder.plant_context, self._plant, self._frame_E, self._p
+        pc, plant, E, p, W = holder.plant_context, self._plant, self._frame_E, self._p, self._W
         plant.SetPositionsAndVelocities(pc, self._ports[0].Eval(context))
-        W = plant.world_frame()
         J = plant.CalcJacobianSpatialVelocity(pc, _KV, E, p, W, W)
         Jdotv = plant.CalcBiasSpatialAcceleration(pc, _KV, E, p, W, W).get_coeffs()
         X = plant.CalcRelativeTransform(pc, W, E)
-        R = _writeable(X.rotation().matrix())
-        p_WE = _writeable(X.translation() + R @ p) if np.any(p) else _writeable(X.translation())
+        X_WE = X.GetAsMatrix4()
+        if self._offset:  # the pose of Ep, as the numpy law computes it
+            X_WE[:3, 3] = X.translation() + X.rotation().matrix() @ p
         A = plant.CalcMassMatrix(pc)
         b = plant.CalcBiasTerm(pc)
         g = -plant.CalcGravityGeneralizedForces(pc)
-        holder.result = tuple(_writeable(a) for a in (A, b, g, J, Jdotv)) + (R, p_WE)
+        holder.result = (A, b, g, J, Jdotv, X_WE)
 
     def _calc(self, context: Any, abstract_value: Any) -> None:
         holder = abstract_value.get_mutable_value()
         buf = holder.result
         state, X_port, V_port, A_port = self._ports
-        # copies: writeable C arrays (the one specialization of the kernels)
-        x = np.array(state.Eval(context), dtype=float)
+        # Drake's arrays as they are (the kernels' one specialization; nothing is copied)
+        x = state.Eval(context)
         X_d = X_port.Eval(context)
-        V_d = np.array(V_port.Eval(context), dtype=float)
-        A_d = np.array(A_port.Eval(context), dtype=float)
-        held = context.get_discrete_state(self._held_index).get_value().reshape(self._k, 3)
-        held = _writeable(held)
-        law, nq = self._law, self._nq
         M = X_d.GetAsMatrix4()
-        if law.bad_input(x, V_d, A_d, M) is not None:
+        V_d = V_port.Eval(context)
+        A_d = A_port.Eval(context)
+        held = context.get_discrete_state(self._held_index).get_value()
+        law, nq = self._law, self._nq
+        if check_inputs(x, V_d, A_d, M):
             if self._system._on_invalid == "raise":
                 self._system._read_inputs(context)  # raises InputPortError naming the port
             x = np.where(np.isfinite(x), x, 0.0)
             pc = holder.plant_context
             self._plant.SetPositionsAndVelocities(pc, x)
             g = -self._plant.CalcGravityGeneralizedForces(pc)
-            law.hold_into(buf, g, self._plant.CalcMassMatrix(pc), x[nq:], held)
+            law.hold_into(buf, g, self._plant.CalcMassMatrix(pc), x[nq:], held.reshape(-1, 3))
             return
         terms_value = self.terms.Eval(context)
         terms = terms_value.result
-        desired = (_writeable(M[:3, :3]), _writeable(M[:3, 3]), V_d, A_d, held)
-        law.tick_into(buf, terms, x[:nq], x[nq:], desired)
-        if law.needs_oracle(buf, x[:nq], terms[3], V_d, A_d):
+        if law.tick_into(buf, x, M, V_d, A_d, held, terms):
             # A joint-space level acts (a joint in its limit buffer, a command scaled to
             # the velocity limits): this tick runs the numpy law, equal to the kernels
             # to 1e-9 where both apply, so the hand-over between them is seamless.
             pc, plant = terms_value.plant_context, self._plant
-            sings = self._system.singularity_model().analyze(plant, pc, x[nq:])
-            A, b, g, J, Jdotv, R, p_WE = terms
+            v = np.array(x[nq:])
+            sings = self._system.singularity_model().analyze(plant, pc, v)
+            A, b, g, J, Jdotv, X_WE = terms
+            R, p_WE = np.array(X_WE[:3, :3]), np.array(X_WE[:3, 3])
             full = OpSpaceTerms(
                 A=A, b=b, g=g, J=J, Jdotv=Jdotv, X_WE=RigidTransform(RotationMatrix(R), p_WE),
-                V_WE=J @ x[nq:], q=x[:nq],
+                V_WE=J @ v, q=np.array(x[:nq]),
             )  # fmt: skip
-            result = law.compute(full, x[nq:], sings, DesiredMotion(X_d, V_d, A_d), held)
+            held_k = np.array(held).reshape(self._k, 3)
+            result = law.compute(full, v, sings, DesiredMotion(X_d, V_d, A_d), held_k)
             buf.copy_from(result)

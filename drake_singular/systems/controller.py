@@ -247,8 +247,7 @@ class SingularityController(LeafSystem):
             shape = (plant, self._frame_E, self._p, self._nq, k)
             self._compiled = CompiledTick(self, self._law, ports, self._held_index, shape)
             self._tick = self._compiled.tick
-            deps = {self._tick.ticket()}
-            declare_controller_outputs(self, B, k, self._compiled.buffers, deps)
+            self._compiled.declare_outputs(B)
             return
 
         # The singularity analysis depends on the state alone. Its own cache entry lets
@@ -403,9 +402,11 @@ class SingularityController(LeafSystem):
     def _update_held(self, context: Any, discrete_state: Any) -> None:
         if not self._law.uses_held:
             return  # the law holds no direction: the held state stays zero, unused
-        if self._compiled is not None:  # the update reuses the tick
-            held = self._compiled.buffers(context).held
-            discrete_state.get_mutable_vector(self._held_index).SetFromVector(held.reshape(-1))
+        if self._compiled is not None:  # the tick's held, without its torques if it can
+            compiled_held = self._compiled.held(context)
+            discrete_state.get_mutable_vector(self._held_index).SetFromVector(
+                compiled_held.reshape(-1)
+            )
             return
         held = sides = None
         if self._tick.is_out_of_date(context):
