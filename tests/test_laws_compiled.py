@@ -198,7 +198,8 @@ def test_the_held_update_without_torques_changes_no_result(monkeypatch):
 
         def held_into(self, *a, allow=allow, law_held=law_held, calls=calls):
             calls["held"] += 1
-            return law_held(self, *a) if allow else False
+            ready = law_held(self, *a)  # (it also leaves this state's analysis)
+            return ready if allow else False
 
         monkeypatch.setattr(CompiledChangKhatibLaw, "held_into", held_into)
         logs.append(run_scenario("line_through_wrist").log)

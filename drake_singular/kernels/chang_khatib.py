@@ -15,7 +15,14 @@ import numpy as np
 from numba import njit
 
 from drake_singular.kernels.blend import blended_torques
-from drake_singular.kernels.held import FINITE, NEEDS_ORACLE, held_without_torques, joint_check
+from drake_singular.kernels.held import (
+    ANALYSED,
+    FINITE,
+    HELD_ONLY,
+    NEEDS_ORACLE,
+    held_without_torques,
+    joint_check,
+)
 from drake_singular.kernels.layout import BLEND, KD_NULL, KD_ORI, KD_POS, SF_DIR, SF_EPS, SF_MEAS
 from drake_singular.kernels.linalg import mass_matrix_inverse
 from drake_singular.kernels.opspace import osc_torques
@@ -155,9 +162,10 @@ def puma_tick(x, X_d, V_d, A_d, held_in, A, b, g, J, Jdotv, X_WE, pc, idx, cfg, 
     djac, t1; outputs into ``out``.
 
     Runs the analysis (:func:`~drake_singular.kernels.puma560.puma_analysis`) from J and
-    X_WE, the elbow's Type 1 target from the desired wrist-centre motion, then with
-    ``mode`` 0 :func:`law` and the joint-space check (returns FINITE | NEEDS_ORACLE bits
-    of kernels.held), with ``mode`` 1 only the held directions where they follow
+    X_WE into sf/grad/djac (unless ``mode`` has ANALYSED: they hold it for this state
+    already), the elbow's Type 1 target from the desired wrist-centre motion, then
+    :func:`law` and the joint-space check (returns FINITE | NEEDS_ORACLE bits of
+    kernels.held), or with ``mode`` HELD_ONLY only the held directions where they follow
     without torques (kernels.held.held_without_torques: HELD_READY, or 0)."""
     n, k = grad.shape[1], sf.shape[0]
     nq = x.shape[0] - n
@@ -180,10 +188,11 @@ def puma_tick(x, X_d, V_d, A_d, held_in, A, b, g, J, Jdotv, X_WE, pc, idx, cfg, 
     for i in range(k):
         for j in range(3):
             held[i, j] = held_in[3 * i + j]
-    puma_analysis(pc, idx, J, R, p, q, v, sf, grad, djac)
+    if not mode & ANALYSED:
+        puma_analysis(pc, idx, J, R, p, q, v, sf, grad, djac)
     t1[:, :] = 0.0
     elbow_targets(pc, p_d, V_d[3:6].copy(), A_d[3:6].copy(), t1[0])
-    if mode == 1:
+    if mode & HELD_ONLY:
         return held_without_torques(
             J, R, p, q, v, R_d, p_d, V_d, A_d, held, sf, grad, djac, t1, cfg, postures, jc, out
         )

@@ -28,7 +28,11 @@ from drake_singular.kernels.layout import BLEND, KD_ORI, KD_POS, SF_DIR, SF_EPS,
 from drake_singular.kernels.targets import blend_weight, desired_task_acceleration, per_row
 from drake_singular.kernels.tasks import strategy_tasks
 
-#: Codes of a compiled tick call (bits).
+#: puma_tick's ``mode`` bits.
+HELD_ONLY = 1  # only the held directions (held_without_torques)
+ANALYSED = 2  # sf/grad/djac hold this state's analysis already
+
+#: Codes a puma_tick call returns (bits).
 FINITE = 1  # the law's torque was finite
 NEEDS_ORACLE = 2  # a joint-space level acts: the numpy law runs this tick
 HELD_READY = 4  # held_without_torques wrote the held directions

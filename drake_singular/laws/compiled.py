@@ -29,7 +29,7 @@ from pydrake.multibody.tree import JacobianWrtVariable
 from drake_singular.kernels import layout as L
 from drake_singular.kernels.buffers import TickBuffers, pack_gains, pack_joint_check
 from drake_singular.kernels.chang_khatib import puma_tick as _puma_tick
-from drake_singular.kernels.held import FINITE, HELD_READY, NEEDS_ORACLE
+from drake_singular.kernels.held import ANALYSED, FINITE, HELD_ONLY, HELD_READY, NEEDS_ORACLE
 from drake_singular.kernels.inputs import check_inputs
 from drake_singular.laws.base import LawSetup
 from drake_singular.laws.chang_khatib import ChangKhatibLaw, ControllerGains
@@ -132,33 +132,53 @@ class CompiledChangKhatibLaw(ChangKhatibLaw):
         return BAD_INPUT_PORT.get(int(check_inputs(x, V_d, A_d, X_d)))
 
     def tick_into(
-        self, buf: TickBuffers, x: Any, X_d: Any, V_d: Any, A_d: Any, held: Any, terms: tuple
+        self,
+        buf: TickBuffers,
+        x: Any,
+        X_d: Any,
+        V_d: Any,
+        A_d: Any,
+        held: Any,
+        terms: tuple,
+        analysis: TickBuffers,
+        analysed: bool = False,
     ) -> bool:
         """One tick into ``buf`` from the state x = [q; v], the desired pose X_d (4×4),
         V_d, A_d, the held directions (3k, flat) and the plant terms ``(A, b, g, J, J̇v,
-        X_WE)`` of Ep (X_WE 4×4). Returns whether the tick needs the joint-space levels
-        the kernels do not compute (a joint in its limit buffer, or a command to scale to
-        the velocity limits): then the caller runs the numpy law for it instead."""
+        X_WE)`` of Ep (X_WE 4×4); the singularity analysis of this state is in
+        ``analysis.sf/grad/djac`` if ``analysed``, else it is computed there. Returns
+        whether the tick needs the joint-space levels the kernels do not compute (a joint
+        in its limit buffer, or a command to scale to the velocity limits): then the
+        caller runs the numpy law for it instead."""
         code = puma_tick(
             x, X_d, V_d, A_d, held, *terms, self.pc, self.idx, self.cfg, self.postures,
-            self.excluded, self.limits, self.jc, buf.ws, buf.sf, buf.grad, buf.djac, buf.t1,
-            buf.out, 0,
+            self.excluded, self.limits, self.jc, buf.ws, analysis.sf, analysis.grad,
+            analysis.djac, buf.t1, buf.out, ANALYSED if analysed else 0,
         )  # fmt: skip
         buf.finite = bool(code & FINITE)
         buf.fault = False
         return bool(code & NEEDS_ORACLE)
 
     def held_into(
-        self, buf: TickBuffers, x: Any, X_d: Any, V_d: Any, A_d: Any, held: Any, terms: tuple
+        self,
+        buf: TickBuffers,
+        x: Any,
+        X_d: Any,
+        V_d: Any,
+        A_d: Any,
+        held: Any,
+        terms: tuple,
+        analysed: bool = False,
     ) -> bool:
-        """The held directions of the tick at these arguments (:meth:`tick_into`'s) into
-        ``buf.held`` without its torques, where they follow from the singularities alone
-        (no strategy weight > 0, no joint-space level acting); returns whether they did
-        (else ``buf`` holds partial values and the caller needs the full tick)."""
+        """The held directions of the tick at these arguments (:meth:`tick_into`'s; the
+        analysis in ``buf.sf/grad/djac``) into ``buf.held`` without its torques, where
+        they follow from the singularities alone (no strategy weight > 0, no joint-space
+        level acting); returns whether they did (else ``buf`` holds partial values and
+        the caller needs the full tick)."""
         code = puma_tick(
             x, X_d, V_d, A_d, held, *terms, self.pc, self.idx, self.cfg, self.postures,
             self.excluded, self.limits, self.jc, buf.ws, buf.sf, buf.grad, buf.djac, buf.t1,
-            buf.out, 1,
+            buf.out, HELD_ONLY | (ANALYSED if analysed else 0),
         )  # fmt: skip
         return bool(code & HELD_READY)
 
@@ -231,7 +251,7 @@ def warm_up() -> float:
     )  # fmt: skip
     cfg = pack_gains(ControllerGains(), 1e-3)
     x = np.r_[z + 0.3, z]
-    for mode in (0, 1):
+    for mode in (0, HELD_ONLY, ANALYSED):
         puma_tick(x, X.copy(order="F"), np.zeros(6), np.zeros(6), held, A, z.copy(), z.copy(),
                   J, np.zeros(6), X.copy(order="F"), pc, np.arange(n, dtype=np.int64), cfg,
                   np.ones(k), np.zeros(0, np.int64), np.full(n, 100.0), jc, buf.ws, buf.sf,

@@ -61,7 +61,10 @@ class _Terms:
         self.law = law
         self.nq = nq
         self.result: tuple = ()
+        # the singularity analysis of this state (sf/grad/djac), shared by the held-only
+        # update and the tick, and the held-only update's outputs
         self.held_scratch = law.new_buffers(nq)
+        self.analysed = False
 
     def __deepcopy__(self, memo: dict) -> _Terms:
         return _Terms(self.plant_context.Clone(), self.law, self.nq)
@@ -105,7 +108,11 @@ class CompiledTick:
 
     def buffers(self, context: Any) -> Any:
         """The tick's TickBuffers at ``context`` (the outputs read them)."""
-        return self.tick.Eval(context).result
+        return self._value(context).result
+
+    def _value(self, context: Any) -> Any:
+        # = self.tick.Eval(context); on pybind11 (drake 1.51) Eval costs ≈ 0.6 µs more
+        return self.tick.EvalAbstract(context).get_value()
 
     def result(self, context: Any) -> TickResult:
         """A TickResult (copies) of the tick at ``context``."""
@@ -129,34 +136,37 @@ class CompiledTick:
         system, each read from the tick's buffers; ``B`` is the actuation matrix (n×n_u)."""
         system, tick, k = self._system, self.tick, self._k
         deps = {tick.ticket()}
+        value = tick.EvalAbstract  # = Eval, cheaper on pybind11 (see _value)
         Bt = B.T
         if B.shape[0] == B.shape[1] and np.array_equal(B, np.eye(B.shape[0])):
             # = Bᵀτ bit for bit for a finite τ (+ 0.0 turns −0 into +0, as the product does)
             def actuation(c: Any, o: Any) -> None:
-                o.SetFromVector(tick.Eval(c).result.tau + 0.0)
+                o.SetFromVector(value(c).get_value().result.tau + 0.0)
 
             def clipped(c: Any, o: Any) -> None:
-                o.SetFromVector(tick.Eval(c).result.clipped + 0.0)
+                o.SetFromVector(value(c).get_value().result.clipped + 0.0)
 
         else:
 
             def actuation(c: Any, o: Any) -> None:
-                o.SetFromVector(Bt @ tick.Eval(c).result.tau)
+                o.SetFromVector(Bt @ value(c).get_value().result.tau)
 
             def clipped(c: Any, o: Any) -> None:
-                o.SetFromVector(Bt @ tick.Eval(c).result.clipped)
+                o.SetFromVector(Bt @ value(c).get_value().result.clipped)
 
         calcs = {
             "actuation": actuation,
-            "singularity_measures": lambda c, o: o.SetFromVector(tick.Eval(c).result.measures),
-            "singularity_active": lambda c, o: o.SetFromVector(tick.Eval(c).result.active),
-            "singular_directions": lambda c, o: o.SetFromVector(
-                tick.Eval(c).result.directions_flat
+            "singularity_measures": lambda c, o: o.SetFromVector(
+                value(c).get_value().result.measures
             ),
-            "task_error": lambda c, o: o.SetFromVector(tick.Eval(c).result.task_error),
+            "singularity_active": lambda c, o: o.SetFromVector(value(c).get_value().result.active),
+            "singular_directions": lambda c, o: o.SetFromVector(
+                value(c).get_value().result.directions_flat
+            ),
+            "task_error": lambda c, o: o.SetFromVector(value(c).get_value().result.task_error),
             "actuation_clipped": clipped,
             "input_fault": lambda c, o: o.SetFromVector(
-                _FAULT if tick.Eval(c).result.fault else _NO_FAULT
+                _FAULT if value(c).get_value().result.fault else _NO_FAULT
             ),
         }
         for spec in CONTROLLER_OUTPUTS:
@@ -173,14 +183,18 @@ class CompiledTick:
         if self.tick.is_out_of_date(context):
             state, X_port, V_port, A_port = self._ports
             x = state.Eval(context)
-            X_d = X_port.Eval(context).GetAsMatrix4()
+            X_d = X_port.EvalAbstract(context).get_value().GetAsMatrix4()
             V_d = V_port.Eval(context)
             A_d = A_port.Eval(context)
             if not check_inputs(x, V_d, A_d, X_d):
                 held = context.get_discrete_state(self._held_index).get_value()
-                value = self.terms.Eval(context)
+                value = self.terms.EvalAbstract(context).get_value()
                 scratch = value.held_scratch
-                if self._law.held_into(scratch, x, X_d, V_d, A_d, held, value.result):
+                ready = self._law.held_into(
+                    scratch, x, X_d, V_d, A_d, held, value.result, value.analysed
+                )
+                value.analysed = True
+                if ready:
                     return scratch.held
         return self.buffers(context).held
 
@@ -198,6 +212,7 @@ class CompiledTick:
         b = plant.CalcBiasTerm(pc)
         g = -plant.CalcGravityGeneralizedForces(pc)
         holder.result = (A, b, g, J, Jdotv, X_WE)
+        holder.analysed = False
 
     def _calc(self, context: Any, abstract_value: Any) -> None:
         holder = abstract_value.get_mutable_value()
@@ -205,7 +220,7 @@ class CompiledTick:
         state, X_port, V_port, A_port = self._ports
         # Drake's arrays as they are (the kernels' one specialization; nothing is copied)
         x = state.Eval(context)
-        X_d = X_port.Eval(context)
+        X_d = X_port.EvalAbstract(context).get_value()
         M = X_d.GetAsMatrix4()
         V_d = V_port.Eval(context)
         A_d = A_port.Eval(context)
@@ -220,9 +235,13 @@ class CompiledTick:
             g = -self._plant.CalcGravityGeneralizedForces(pc)
             law.hold_into(buf, g, self._plant.CalcMassMatrix(pc), x[nq:], held.reshape(-1, 3))
             return
-        terms_value = self.terms.Eval(context)
+        terms_value = self.terms.EvalAbstract(context).get_value()
         terms = terms_value.result
-        if law.tick_into(buf, x, M, V_d, A_d, held, terms):
+        needs_oracle = law.tick_into(
+            buf, x, M, V_d, A_d, held, terms, terms_value.held_scratch, terms_value.analysed
+        )
+        terms_value.analysed = True
+        if needs_oracle:
             # A joint-space level acts (a joint in its limit buffer, a command scaled to
             # the velocity limits): this tick runs the numpy law, equal to the kernels
             # to 1e-9 where both apply, so the hand-over between them is seamless.

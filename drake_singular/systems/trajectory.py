@@ -10,6 +10,9 @@ from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import BasicVector, LeafSystem
 from pydrake.trajectories import PiecewisePose
 
+_ZERO6 = np.zeros(6)
+_ZERO6.setflags(write=False)
+
 
 class PoseTrajectorySource(LeafSystem):
     """Outputs the pose, twist and spatial acceleration of a PiecewisePose.
@@ -35,6 +38,9 @@ class PoseTrajectorySource(LeafSystem):
             raise ValueError(f"trajectory must be a PiecewisePose, got {type(trajectory).__name__}")
         self._traj = trajectory
         self._t0, self._t1 = trajectory.start_time(), trajectory.end_time()
+        # bound once: each output is a Python callback per time step (≈ 3 µs each)
+        self._pose, self._velocity = trajectory.GetPose, trajectory.GetVelocity
+        self._acceleration = trajectory.GetAcceleration
         self.DeclareAbstractOutputPort(
             "X_WE",
             lambda: AbstractValue.Make(RigidTransform()),
@@ -51,20 +57,17 @@ class PoseTrajectorySource(LeafSystem):
     def trajectory(self):
         return self._traj
 
-    def _inside(self, t):
-        return self._t0 <= t <= self._t1
-
     def _calc_X(self, context, value):
         t = min(max(context.get_time(), self._t0), self._t1)
-        value.set_value(self._traj.GetPose(t))
+        value.set_value(self._pose(t))
 
     def _calc_V(self, context, out: BasicVector):
         t = context.get_time()
-        out.SetFromVector(self._traj.GetVelocity(t) if self._inside(t) else np.zeros(6))
+        out.SetFromVector(self._velocity(t) if self._t0 <= t <= self._t1 else _ZERO6)
 
     def _calc_A(self, context, out: BasicVector):
         t = context.get_time()
-        out.SetFromVector(self._traj.GetAcceleration(t) if self._inside(t) else np.zeros(6))
+        out.SetFromVector(self._acceleration(t) if self._t0 <= t <= self._t1 else _ZERO6)
 
 
 def min_jerk(tau: float) -> float:
