@@ -188,12 +188,16 @@ def test_a_mapped_target_crossing_the_reach_sphere_fades_its_feedforward_in_time
     assert abs(cmd[-1]) == 0.0 and abs(cmd[0]) > 0.5 * clip  # full far away, 0 beyond
 
 
-def test_rate_control_targets_are_not_time_faded():
+def test_only_a_mapped_target_approaching_the_lock_is_time_faded():
     from drake_singular.laws.targets import signed_type1_target
     from drake_singular.laws.tracking import ControllerGains
 
     gains = ControllerGains()
-    tgt = (0.0021, 0.3, 0.0)  # rate control leaving the lock at 0.3 m/s per unit
-    a = signed_type1_target(_elbow_like(0.002), tgt, gains, {}, mapped=False)
-    b = signed_type1_target(_elbow_like(0.002), tgt, gains, {}, mapped=True)
-    assert a[1] > b[1] > 0.0
+    approach = (0.006, -0.5, -20.0)  # 12 ms from the lock
+    a = signed_type1_target(_elbow_like(0.008), approach, gains, {}, mapped=False)
+    b = signed_type1_target(_elbow_like(0.008), approach, gains, {}, mapped=True)
+    assert abs(b[1]) == pytest.approx(abs(a[1]) * 0.5 * gains.kd_measure * 0.006 / 0.5)
+    leave = (0.006, 0.5, 20.0)
+    c = signed_type1_target(_elbow_like(0.008), leave, gains, {}, mapped=False)
+    d = signed_type1_target(_elbow_like(0.008), leave, gains, {}, mapped=True)
+    assert c == d  # leaving: not faded (it tripled exact-start exits' tracking error)

@@ -91,10 +91,10 @@ def strategy_tasks(
             sdd_d = min(max(sdd_d, -acc_max), acc_max)
             if sd_d * s_d < 0.0:
                 sd_d *= min(1.0, abs(s_d) / (0.1 * eps))
-            rate = abs(tgt[2])  # the map's: the time the target is from the lock
-            if mapped and rate > 0.0:
-                ff = min(1.0, 0.5 * cfg[KD_MEAS] * abs(s_d) / rate)
-                sd_d, sdd_d = ff * sd_d, ff * sdd_d
+                rate = abs(tgt[2])  # the map's: the time the target has left to the lock
+                if mapped and rate > 0.0:
+                    ff = min(1.0, 0.5 * cfg[KD_MEAS] * abs(s_d) / rate)
+                    sd_d, sdd_d = ff * sd_d, ff * sdd_d
             s_dot = grad[i] @ v
             st_J[i, 0] = grad[i]
             st_x[i, 0] = sdd_d + cfg[KD_MEAS] * (sd_d - s_dot) + cfg[KP_MEAS] * (s_d - s)

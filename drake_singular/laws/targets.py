@@ -141,12 +141,13 @@ def signed_type1_target(
     (1/s, 1/s² times the measure's unit), both faded to 0 within 0.1 εᵢ of the lock.
 
     ``mapped``: ``tgt`` is the model's map of the desired motion (not rate control). Its
-    s_d ∝ √(distance to the lock) has an infinite slope there, so both feedforward terms
-    are also faded by the time the target is from the lock, |s_d|/|ṡ_d| (the map's own
-    rate), over two time constants of the measure task: a target crossing the reach
-    sphere at speed moves by millimetres of s in its last tick, past any fade in s_d, and
-    its (ṡ_d, s̈_d) dropped from their clips to 0 at once — a limit's worth of torque in a
-    tick (and leaving, they rose from 0 to the clips in a tick).
+    s_d ∝ √(distance to the lock) has an infinite slope there, so approaching the lock
+    both feedforward terms are also faded by the time the target has left before it,
+    |s_d|/|ṡ_d| (the map's own rate), over two time constants of the measure task: a
+    target crossing the reach sphere at speed moves by millimetres of s in its last tick,
+    past any fade in s_d, and its (ṡ_d, s̈_d) dropped from their clips to 0 at once — a
+    limit's worth of torque in a tick. (Leaving, the same fade cut exact-start exits'
+    steps 5 → 2.6 % but tripled their tracking error, so it is not applied.)
     """
     # The targets are odd in the posture sign. Keep the side the arm is on,
     # unless the desired motion leaves sᵢ = 0 (ṡ_d > 0 on the + side) from
@@ -165,12 +166,12 @@ def signed_type1_target(
     acc_max = gains.max_measure_accel * float(np.linalg.norm(s.gradient))
     acc_max *= min(1.0, abs(s_d) / (0.1 * s.epsilon))
     sdd_d = float(np.clip(sdd_d, -acc_max, acc_max))
+    rate = abs(float(tgt[1]))
     if sd_d * s_d < 0.0:
         # Approaching the lock: fade the rate too, so a target that reaches or
         # crosses full reach mid-motion (s_d clamped at 0) does not step it.
         sd_d *= min(1.0, abs(s_d) / (0.1 * s.epsilon))
-    rate = abs(float(tgt[1]))
-    if mapped and rate > 0.0:
-        fade = min(1.0, 0.5 * gains.kd_measure * abs(s_d) / rate)
-        sd_d, sdd_d = fade * sd_d, fade * sdd_d
+        if mapped and rate > 0.0:
+            fade = min(1.0, 0.5 * gains.kd_measure * abs(s_d) / rate)
+            sd_d, sdd_d = fade * sd_d, fade * sdd_d
     return s_d, sd_d, sdd_d
