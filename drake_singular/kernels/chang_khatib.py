@@ -47,6 +47,7 @@ def law(
     excluded,
     limits,
     out,
+    bottom=None,
 ):
     """One tick of the strategy from the plant terms and the model's singularities.
 
@@ -56,6 +57,8 @@ def law(
     [0, …] = none: rate control), gains ``cfg``, postures (k, ±1), excluded task rows,
     |τ| limits (n). Writes ``out`` (layout.out_offsets) and returns whether the law's
     torque was finite (else it is g − kd_null·A v; a non-finite entry of that is 0).
+    ``bottom``: the lowest level's joint accelerations (n, rad/s², the posture task of
+    ``kernels.coupled.posture_acceleration``); None: joint damping −kd_null·v.
     """
     n, k = v.shape[0], sf.shape[0]
     o_me = 3 * n + 6  # measures, then active, weights, directions (6k), held (3k)
@@ -113,8 +116,11 @@ def law(
     if not done:
         Ainv = np.empty((n, n))  # one factorization for every subset
         mass_matrix_inverse(A, Ainv)
+        vb, kdb = v, cfg[KD_NULL]  # the bottom level's target is −kdb·vb
+        if bottom is not None:
+            vb, kdb = bottom, -1.0  # −(−1)·bottom = bottom, exactly
         blended_torques(
-            Ainv, b, J, Jdotv, Fstar, v, sf, weights, st_J, st_x, st_m, excluded, cfg[KD_NULL], tau
+            Ainv, b, J, Jdotv, Fstar, vb, sf, weights, st_J, st_x, st_m, excluded, kdb, tau
         )
     return finish(tau, g, A, v, cfg[KD_NULL], limits, e, out)
 

@@ -16,8 +16,8 @@ directions are reported (the numpy model takes its finite-difference fallback th
 an SVD that LAPACK does not finish. Models whose chain is not revolute/prismatic joints
 from the world to E never reach the kernel (:func:`numeric_constants` returns None).
 
-Layout: sf (k × :data:`NUM_SF_COLS`): the columns of :mod:`.layout` then ``SF_HASCOUP``,
-``SF_COUP`` (3: the coupling k in W, 1/m), ``SF_HASHOLD``; ``hold`` (k×3×n) the
+Layout: sf (k × ``coupled.NUM_SF_COLS``): the columns of :mod:`.layout` then those of
+:mod:`.coupled` (the coupling, whether a hold_jacobian is given); ``hold`` (k×3×n) the
 hold_jacobian of a Type 2 direction. ``nf`` = [L, ε_t, ε_r, o_ref (3)], ``ni`` = [k_t, k_r].
 """
 
@@ -26,10 +26,10 @@ import math
 import numpy as np
 from numba import njit
 
+from drake_singular.kernels.coupled import NUM_SF_COLS, SF_COUP, SF_HASCOUP, SF_HASHOLD
 from drake_singular.kernels.lapack import qr_q
 from drake_singular.kernels.layout import (
     SF_BIAS,
-    SF_COLS,
     SF_DIR,
     SF_EPS,
     SF_HASTURN,
@@ -41,11 +41,8 @@ from drake_singular.kernels.layout import (
 )
 from drake_singular.kernels.svd import eigvalsh, svd_full, svd_thin, svd_values
 
-#: sf columns after layout.SF_COLS (the numeric model's extra fields)
-SF_HASCOUP = SF_COLS  # 1 if SF_COUP holds a coupling (rotational, translational rows present)
-SF_COUP = SF_COLS + 1  # 3 columns: coupling (W, 1/m)
-SF_HASHOLD = SF_COLS + 4  # 1 if hold[i] holds the Type 2 hold_jacobian
-NUM_SF_COLS = SF_COLS + 5
+__all__ = ["NF_SIZE", "NUM_SF_COLS", "jacobian_derivatives", "numeric_analysis"]
+
 NF_L, NF_EPS_T, NF_EPS_R, NF_O = 0, 1, 2, 3
 NF_SIZE = 6
 

@@ -12,6 +12,7 @@ import numpy as np
 from numba import njit
 
 from drake_singular.kernels.blend import _axis
+from drake_singular.kernels.coupled import has_coupling, lost_rate, rate_limited, type2_demand
 from drake_singular.kernels.layout import (
     DT,
     KD_DIR,
@@ -90,6 +91,7 @@ def strategy_tasks(
             sdd_d = min(max(sdd_d, -acc_max), acc_max)
             if sd_d * s_d < 0.0:
                 sd_d *= min(1.0, abs(s_d) / (0.1 * eps))
+            sd_d, sdd_d = rate_limited(grad[i], sd_d, sdd_d, cfg)
             s_dot = grad[i] @ v
             st_J[i, 0] = grad[i]
             st_x[i, 0] = sdd_d + cfg[KD_MEAS] * (sd_d - s_dot) + cfg[KP_MEAS] * (s_d - s)
@@ -105,7 +107,7 @@ def strategy_tasks(
             held[i],
             sf[i, SF_TURN : SF_TURN + 3],
             sf[i, SF_HASTURN] != 0.0,
-            V_d[o : o + 3].copy(),
+            type2_demand(sf, i, V_d, o),
             turn_speed,
             cfg[MAX_TURN_RATE] * dt,
             target,
@@ -126,5 +128,8 @@ def strategy_tasks(
             if amount == 0.0 or (which == 1 and not has_dp):
                 continue
             ax = c if which == 0 else d_perp
-            along = (Fstar[o : o + 3] - damp) @ ax
+            if which == 0 and has_coupling(sf, i):
+                along = lost_rate(sf, i, Fstar + Kd * V)
+            else:
+                along = (Fstar[o : o + 3] - damp) @ ax
             fade[o : o + 3] -= amount * along * ax

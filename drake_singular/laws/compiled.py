@@ -107,9 +107,15 @@ class CompiledChangKhatibLaw(ChangKhatibLaw):
 
     @classmethod
     def from_setup(cls, setup: LawSetup) -> ChangKhatibLaw:  # type: ignore[override]
-        """The compiled law where it applies (see the module docstring), else the numpy
+        """The compiled law where it applies (see the module docstring; the numeric model:
+        :class:`~drake_singular.laws.compiled_numeric.CompiledNumericLaw`), else the numpy
         ChangKhatibLaw of the same setup."""
         model = setup.singularities
+        from drake_singular.laws.compiled_numeric import CompiledNumericLaw
+
+        numeric = CompiledNumericLaw.from_setup(setup)
+        if numeric is not None:
+            return numeric
         puma = None
         # the posture level is not compiled (it only acts where the arm is redundant)
         if type(model) is Puma560Singularities and not setup.excluded_rows and not setup.posture:

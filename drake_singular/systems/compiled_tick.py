@@ -79,6 +79,7 @@ class CompiledTick:
         )
         deps = {port.ticket() for port in inputs}
         deps |= {system.discrete_state_ticket(held_index), self.terms.ticket()}
+        deps |= system._joint_space_tickets()  # the sides, the nominal posture (if any)
         self.tick = system.DeclareCacheEntry(
             "singularity control tick",
             ValueProducer(
@@ -149,7 +150,13 @@ class CompiledTick:
         terms_value = self.terms.Eval(context)
         terms = terms_value.result
         desired = (_writeable(M[:3, :3]), _writeable(M[:3, 3]), V_d, A_d, held)
-        law.tick_into(buf, terms, x[:nq], x[nq:], desired)
+        system = self._system
+        extra: dict[str, Any] = {}  # the numeric law's remembered sides and nominal posture
+        if system._sides_index is not None:
+            extra["sides"] = system._sides(context)
+        if system._nominal_port is not None:
+            extra["q_nominal"] = system._nominal_posture(context, x)
+        law.tick_into(buf, terms, x[:nq], x[nq:], desired, **extra)
         if law.needs_oracle(buf, x[:nq], terms[3], V_d, A_d):
             # A joint-space level acts (a joint in its limit buffer, a command scaled to
             # the velocity limits): this tick runs the numpy law, equal to the kernels
@@ -161,5 +168,9 @@ class CompiledTick:
                 A=A, b=b, g=g, J=J, Jdotv=Jdotv, X_WE=RigidTransform(RotationMatrix(R), p_WE),
                 V_WE=J @ x[nq:], q=x[:nq],
             )  # fmt: skip
-            result = law.compute(full, x[nq:], sings, DesiredMotion(X_d, V_d, A_d), held)
+            motion = DesiredMotion(X_d, V_d, A_d, extra.get("q_nominal"))
+            if "sides" in extra:
+                result = law.compute(full, x[nq:], sings, motion, held, sides=extra["sides"])
+            else:
+                result = law.compute(full, x[nq:], sings, motion, held)
             buf.copy_from(result)

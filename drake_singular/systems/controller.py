@@ -404,8 +404,12 @@ class SingularityController(LeafSystem):
         if not self._law.uses_held:
             return  # the law holds no direction: the held state stays zero, unused
         if self._compiled is not None:  # the update reuses the tick
-            held = self._compiled.buffers(context).held
-            discrete_state.get_mutable_vector(self._held_index).SetFromVector(held.reshape(-1))
+            buf = self._compiled.buffers(context)
+            discrete_state.get_mutable_vector(self._held_index).SetFromVector(buf.held.reshape(-1))
+            if self._sides_index is not None and buf.sides_valid:
+                discrete_state.get_mutable_vector(self._sides_index).SetFromVector(
+                    buf.sides.reshape(-1)
+                )
             return
         held = sides = None
         if self._tick.is_out_of_date(context):

@@ -1,0 +1,212 @@
+"""The Chang–Khatib law compiled for the numeric singularity model.
+
+:class:`CompiledNumericLaw` is :class:`~drake_singular.laws.chang_khatib.ChangKhatibLaw`
+with :class:`~drake_singular.singularities.numeric.GenericSingularities` whose tick runs
+in numba kernels (:func:`drake_singular.kernels.numeric_tick.numeric_tick`): the model's
+closed-form analysis from J and Ep, the remembered sides of its unsigned measures, the
+couplings and hold Jacobians of offset wrists, the Type 1 rates bounded by the velocity
+limits, the posture task of a redundant arm, the law. The numpy model and law stay the
+oracle (tests/test_laws_compiled_numeric.py: τ to 1e-9 relative).
+
+Selected by :meth:`CompiledChangKhatibLaw.from_setup
+<drake_singular.laws.compiled.CompiledChangKhatibLaw.from_setup>` when the model is a
+``GenericSingularities`` with closed-form derivatives (a serial chain of revolute and
+prismatic joints from the world to E) built on the controller's plant, frame and point.
+**Fallback** — the controller runs the numpy model and law for the tick
+(:meth:`needs_oracle`), equal to the kernels to 1e-9 where both apply:
+
+- the analysis kernel does not apply: exactly at a translational singularity with
+  rotational directions reported (σ(J_v) ≤ 1e-8 σ_max: the numpy model's own
+  finite-difference fallback), or an SVD LAPACK does not finish;
+- a joint inside its position-limit buffer (the limit levels are not compiled);
+- the commanded task speed must be scaled to the joint velocity limits.
+
+Models with a joint of another type (or ``derivatives="finite_difference"``) never get
+this law: ``from_setup`` returns the numpy law for them.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from drake_singular.kernels import layout as L
+from drake_singular.kernels.buffers import TickBuffers, pack_gains
+from drake_singular.kernels.coupled import NUM_SF_COLS
+from drake_singular.kernels.numeric import NF_SIZE
+from drake_singular.kernels.numeric_tick import FALLBACK, FINITE, PP_SIZE
+from drake_singular.kernels.numeric_tick import numeric_tick as _numeric_tick
+from drake_singular.laws.base import LawSetup
+from drake_singular.laws.compiled import CompiledChangKhatibLaw, needs_joint_levels
+from drake_singular.singularities.base import ROTATIONAL, TRANSLATIONAL
+from drake_singular.singularities.numeric import GenericSingularities
+
+__all__ = ["CompiledNumericLaw", "NumericTickBuffers", "numeric_constants"]
+
+#: The compiled tick (a numba Dispatcher; typed here for the callers).
+numeric_tick: Callable[..., int] = _numeric_tick
+
+
+class NumericTickBuffers(TickBuffers):
+    """TickBuffers plus the numeric model's arrays: hold Jacobians, the new sides, the
+    lost rows, and whether the kernels applied (``fallback`` False)."""
+
+    __slots__ = ("hold", "sides", "lost", "fallback", "sides_valid")
+
+    def __init__(self, n: int, k: int):
+        super().__init__(n, k)
+        self.sf = np.zeros((k, NUM_SF_COLS))
+        self.hold = np.zeros((k, 3, n))
+        self.sides = np.zeros((k, n))
+        self.lost = np.zeros((k, 6))
+        self.fallback = False
+        self.sides_valid = False
+
+    def copy_from(self, other: object) -> None:
+        super().copy_from(other)
+        sides = getattr(other, "sides", None)
+        self.sides_valid = sides is not None
+        if sides is not None:
+            self.sides[...] = sides
+
+
+def numeric_constants(model: GenericSingularities, setup: LawSetup) -> tuple | None:
+    """(rows, tpos, rpos, chain, nf, ni) of ``model`` for the analysis kernel, or None if
+    the kernel does not apply (no closed form, or a model of another plant, frame or
+    operational point than the controller's)."""
+    if not model.uses_closed_form or model.plant is not setup.plant:
+        return None
+    frame = model._frame_E
+    if frame.index() != setup.frame_E.index() or not np.array_equal(model._p, setup.p_EoEp_E):
+        return None
+    assert model._serial is not None
+    nf = np.zeros(NF_SIZE)
+    nf[0] = model.characteristic_length
+    nf[1] = model._eps_t
+    rot_names = [nm for nm in model.names if nm.startswith("rot")]
+    nf[2] = model.epsilons[rot_names[0]] if rot_names else 1.0
+    nf[3:6] = model._o_ref
+    ni = np.array([model._k[TRANSLATIONAL], model._k[ROTATIONAL]], dtype=np.int64)
+    ints = (model._rows, model._trans, model._rot, model._serial)
+    return tuple(np.array(a, dtype=np.int64).reshape(-1) for a in ints) + (nf, ni)
+
+
+class CompiledNumericLaw(CompiledChangKhatibLaw):
+    """ChangKhatibLaw with the compiled numeric-model tick (:meth:`tick_into`).
+
+    Args: those of ChangKhatibLaw, ``constants`` from :func:`numeric_constants` and the
+        model's ``names``.
+    """
+
+    compiled = True
+
+    def __init__(self, *, constants: tuple, names: tuple, epsilons: np.ndarray, **kwargs: Any):
+        super(CompiledChangKhatibLaw, self).__init__(**kwargs)
+        cfg = self.config
+        self.constants = constants
+        self.names = names
+        base = L.CFG_SIZE
+        vel = cfg.velocity_limits
+        self.limits = np.array(self.effort_limits, dtype=float)
+        self.n, self.k = self.limits.shape[0], len(names)
+        cfg_arr = np.zeros(base + (0 if vel is None else self.n))
+        cfg_arr[:base] = pack_gains(cfg.gains, cfg.dt)
+        if vel is not None:  # the Type 1 rates' bound (measure_rate_scale)
+            cfg_arr[base:] = vel.fraction * vel.limits
+        self.cfg = cfg_arr
+        self.postures = np.array([float(cfg.postures.get(nm, 1.0)) for nm in names])
+        self.excluded = np.asarray(cfg.excluded_rows, dtype=np.int64).reshape(-1)
+        self.pp = np.zeros(PP_SIZE)
+        if cfg.posture is not None:
+            self.pp[:] = (1.0, cfg.posture.kp, cfg.posture.kd, cfg.posture.max_speed)
+        self.model_eps = np.asarray(epsilons, dtype=float)
+        self._pack_joint_space()
+        # the velocity-limit check (needs_oracle): the uncontrolled rows first, always
+        # left out (measure 0, ε 1: weight 1), then the singularities' lost rows
+        ne = self.excluded.shape[0]
+        self.check_dirs = np.zeros((ne + self.k, 6))
+        for a, r in enumerate(self.excluded):
+            self.check_dirs[a, r] = 1.0
+        self.check_meas = np.zeros(ne + self.k)
+        self.check_eps = np.concatenate([np.ones(ne), self.model_eps])
+        self._zero_q = np.zeros(self.n)
+
+    def _pack_joint_space(self) -> None:
+        # the PUMA law's packing reads εᵢ from its constants' PC_EPS slots
+        self.pc = np.zeros(L.PC_EPS + self.k)
+        self.pc[L.PC_EPS :] = self.model_eps
+        super()._pack_joint_space()
+        self.rate_binds = False  # the Type 1 rate bound is compiled (kernels.coupled)
+
+    @classmethod
+    def from_setup(cls, setup: LawSetup) -> Any:  # type: ignore[override]
+        """The compiled numeric law where it applies (module docstring), else None."""
+        model = setup.singularities
+        if type(model) is not GenericSingularities:
+            return None
+        constants = numeric_constants(model, setup)
+        if constants is None:
+            return None
+        from drake_singular.laws.chang_khatib import ChangKhatibLaw
+
+        eps = np.array([model.epsilons[nm] for nm in model.names])
+        return cls(
+            constants=constants,
+            names=tuple(model.names),
+            epsilons=eps,
+            **ChangKhatibLaw.setup_kwargs(setup),
+        )
+
+    def new_buffers(self) -> NumericTickBuffers:
+        """One Context's output buffers."""
+        return NumericTickBuffers(self.n, self.k)
+
+    def tick_into(  # type: ignore[override]
+        self,
+        buf: NumericTickBuffers,
+        terms: tuple,
+        q: Any,
+        v: Any,
+        desired: tuple,
+        sides: np.ndarray | None = None,
+        q_nominal: np.ndarray | None = None,
+    ) -> None:
+        """One tick into ``buf`` from the plant terms ``(A, b, g, J, J̇v, R_WE, p_WE)`` of
+        Ep, the state (q, v), ``desired`` = (R_d, p_d, V_d, A_d, held), the remembered
+        sides (k×n) and the nominal posture. ``buf.fallback`` is set where the kernels do
+        not apply (the caller then runs the numpy model and law)."""
+        R_d, p_d, V_d, A_d, held = desired
+        if sides is None:
+            sides = np.zeros((self.k, self.n))
+        qn = self._zero_q if q_nominal is None else np.asarray(q_nominal, dtype=float)
+        status = numeric_tick(
+            *terms, q, v, R_d, p_d, V_d, A_d, held, sides, qn, *self.constants, self.pp,
+            self.cfg, self.postures, self.excluded, self.limits, buf.sf, buf.grad, buf.djac,
+            buf.hold, buf.t1, buf.sides, buf.lost, buf.out,
+        )  # fmt: skip
+        buf.fallback = status == FALLBACK
+        buf.finite = status == FINITE
+        buf.fault = False
+        buf.sides_valid = not buf.fallback
+
+    def needs_oracle(self, buf: Any, q: Any, J: Any, V_d: Any, A_d: Any) -> bool:
+        """Whether this tick needs the numpy model and law (module docstring)."""
+        if buf.fallback:
+            return True
+        ne = self.excluded.shape[0]
+        self.check_dirs[ne:] = buf.lost
+        self.check_meas[ne:] = buf.measures
+        return bool(
+            needs_joint_levels(
+                q, self.lo_edge, self.hi_edge, J, V_d, A_d, buf.task_error, self.cat_gain,
+                self.cat_max, self.kd_rows, self.check_dirs, self.check_meas, self.check_eps,
+                self.limit_fraction, self.speed_damping,
+            )
+        )  # fmt: skip
+
+    def hold_into(self, buf: Any, g: Any, A: Any, v: Any, held: np.ndarray) -> None:
+        """The ``on_invalid_input="hold"`` result into buf (the sides are kept)."""
+        buf.copy_from(self.hold_result(g, A, v, held))
+        buf.sides_valid = False
