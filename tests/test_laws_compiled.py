@@ -25,6 +25,7 @@ from pydrake.math import RigidTransform
 from drake_singular.errors import InputPortError
 from drake_singular.laws.chang_khatib import ChangKhatibLaw
 from drake_singular.laws.compiled import CompiledChangKhatibLaw
+from drake_singular.laws.compiled_numeric import CompiledNumericLaw
 from drake_singular.systems.controller import SingularityController
 
 
@@ -48,11 +49,11 @@ def test_compiled_where_it_applies(puma, planar_3r):
     numpy_law = SingularityController(puma.plant, puma.frame, law=ChangKhatibLaw.from_setup)
     assert type(numpy_law.law()) is ChangKhatibLaw
     generic = SingularityController(puma.plant, puma.frame, singularities=puma.generic)
-    assert type(generic.law()) is ChangKhatibLaw  # numeric model: numpy until compiled
+    assert type(generic.law()) is CompiledNumericLaw  # numeric model: its own kernels
     rows = SingularityController(puma.plant, puma.frame, task_rows=(0, 1, 2, 3, 4))
-    assert type(rows.law()) is ChangKhatibLaw
+    assert type(rows.law()) is ChangKhatibLaw  # analytic model on a partial task: numpy
     three = SingularityController(planar_3r.plant, planar_3r.frame, task_rows=planar_3r.rows)
-    assert type(three.law()) is ChangKhatibLaw
+    assert type(three.law()) is CompiledNumericLaw
 
 
 @pytest.mark.parametrize(

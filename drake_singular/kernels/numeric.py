@@ -49,6 +49,7 @@ NF_SIZE = 6
 RANK_RTOL = 1e-9
 DEGENERATE_RTOL = 1e-8
 TYPE_TOL = 1e-6
+TURN_AXIS_TOL = 1e-9
 
 
 # ------------------------------------------------------------------ small helpers
@@ -545,7 +546,7 @@ def _type_numbers(J, axis, du, u_t, N, PJ_pinv, H):
         c2 = abs(w[best])
         reach = _sign(w[best])
     has_axis = False
-    if turn > 0:
+    if turn > TURN_AXIS_TOL:
         a3 = _cross(axis, _mv(DN, y0))
         na = _norm(a3)
         if na > 0:

@@ -110,3 +110,33 @@ def eigvalsh(Sym, w):
     _dsyevd(jobz.ctypes, uplo.ctypes, nn.ctypes, a.ctypes, nn.ctypes, w.ctypes, work.ctypes,
             lw.ctypes, iwork.ctypes, li.ctypes, info.ctypes, 1, 1)  # fmt: skip
     return info[0] == 0
+
+
+_dsyrk = types.ExternalFunction(
+    "scipy_cblas_dsyrk64_",
+    types.void(
+        types.intc, types.intc, types.intc, types.int64, types.int64, types.float64, _f,
+        types.int64, types.float64, _f, types.int64,
+    ),
+)  # fmt: skip
+
+
+@njit(cache=True, error_model="numpy")
+def gram(X, transposed):
+    """numpy's ``X @ X.T`` (``transposed`` False; X p×k) or ``X.T @ X`` (True; X k×p) of
+    one buffer and its transposed view: numpy's matmul calls BLAS ``syrk`` there (upper
+    triangle, mirrored), whose sums differ from ``gemm``'s in the last bits."""
+    Xc = np.ascontiguousarray(X)
+    if transposed:
+        k, p = Xc.shape[0], Xc.shape[1]
+    else:
+        p, k = Xc.shape[0], Xc.shape[1]
+    C = np.zeros((p, p))
+    if p == 0 or k == 0:
+        return C
+    lda = p if transposed else k
+    _dsyrk(101, 121, 112 if transposed else 111, p, k, 1.0, Xc.ctypes, lda, 0.0, C.ctypes, p)
+    for i in range(p):
+        for j in range(i + 1, p):
+            C[j, i] = C[i, j]
+    return C

@@ -20,6 +20,11 @@ from drake_singular.singularities.base import TRANSLATIONAL, Kind, Singularity
 RANK_RTOL = 1e-9
 #: A singular value below DEGENERATE_RTOL · σ_max of its block is treated as exactly 0.
 DEGENERATE_RTOL = 1e-8
+#: A Type 2 direction whose turn (rad/rad of unit null motion) is at most this has no
+#: turn axis: there ∂u/∂q N is rounding (e.g. 4e-16 at the iiwa's exact q2 = q4 = 0), and
+#: an axis taken from it would steer the turn target by noise (and differ between any two
+#: implementations, the compiled one included).
+TURN_AXIS_TOL = 1e-9
 
 
 @dataclass(frozen=True)
@@ -262,7 +267,7 @@ def type_numbers(
         c2 = float(np.max(np.abs(w)))
         reach_sign = float(np.sign(w[np.argmax(np.abs(w))]))
     axis_turn = None
-    if turn > 0:
+    if turn > TURN_AXIS_TOL:  # below it the leading direction of DN is rounding noise
         a = cross_columns(cand.axis, DN @ Ydt[0])
         if np.linalg.norm(a) > 0:
             axis_turn = a / np.linalg.norm(a)
