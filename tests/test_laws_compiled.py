@@ -51,7 +51,7 @@ def test_compiled_where_it_applies(puma, planar_3r):
     generic = SingularityController(puma.plant, puma.frame, singularities=puma.generic)
     assert type(generic.law()) is CompiledNumericLaw  # numeric model: its own kernels
     rows = SingularityController(puma.plant, puma.frame, task_rows=(0, 1, 2, 3, 4))
-    assert type(rows.law()) is ChangKhatibLaw  # analytic model on a partial task: numpy
+    assert type(rows.law()) is CompiledNumericLaw  # a partial task: the numeric model
     three = SingularityController(planar_3r.plant, planar_3r.frame, task_rows=planar_3r.rows)
     assert type(three.law()) is CompiledNumericLaw
 

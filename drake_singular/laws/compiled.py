@@ -201,10 +201,12 @@ def puma_constants(
     return pc, idx
 
 
-def warm_up() -> float:
+def warm_up(numeric: bool = True) -> float:
     """Compiles (or loads from numba's disk cache) the compiled tick by running it once
-    on a dummy state, with the array layouts the controller passes (Drake's); returns
-    the seconds it took. A fresh cache costs the JIT's full
+    on a dummy state, with the array layouts the controller passes (Drake's) — the PUMA's
+    and, with ``numeric``, the numeric model's
+    (:func:`~drake_singular.laws.compiled_numeric.warm_up_numeric`); returns the seconds
+    it took. A fresh cache costs the JIT's full
     compile; processes that start later (sweep workers) then load it from disk."""
     import time
 
@@ -230,4 +232,8 @@ def warm_up() -> float:
     needs_joint_levels(z.copy(), np.full(n, -1.0), np.full(n, 1.0), J, np.zeros(6), np.zeros(6),
                        np.zeros(6), np.ones(6), np.ones(2), np.ones(6), buf.directions,
                        buf.measures, np.full(k, 0.1), np.full(n, 3.0), 1e-3)  # fmt: skip
+    if numeric:
+        from drake_singular.laws.compiled_numeric import warm_up_numeric
+
+        warm_up_numeric()
     return time.perf_counter() - t0

@@ -43,7 +43,7 @@ from drake_singular.laws.compiled import CompiledChangKhatibLaw, needs_joint_lev
 from drake_singular.singularities.base import ROTATIONAL, TRANSLATIONAL
 from drake_singular.singularities.numeric import GenericSingularities
 
-__all__ = ["CompiledNumericLaw", "NumericTickBuffers", "numeric_constants"]
+__all__ = ["CompiledNumericLaw", "NumericTickBuffers", "numeric_constants", "warm_up_numeric"]
 
 #: The compiled tick (a numba Dispatcher; typed here for the callers).
 numeric_tick: Callable[..., int] = _numeric_tick
@@ -178,9 +178,8 @@ class CompiledNumericLaw(CompiledChangKhatibLaw):
         sides (k×n) and the nominal posture. ``buf.fallback`` is set where the kernels do
         not apply (the caller then runs the numpy model and law)."""
         R_d, p_d, V_d, A_d, held = desired
-        if sides is None:
-            sides = np.zeros((self.k, self.n))
-        qn = self._zero_q if q_nominal is None else np.asarray(q_nominal, dtype=float)
+        sides = np.zeros((self.k, self.n)) if sides is None else np.array(sides, dtype=float)
+        qn = self._zero_q if q_nominal is None else np.array(q_nominal, dtype=float)
         status = numeric_tick(
             *terms, q, v, R_d, p_d, V_d, A_d, held, sides, qn, *self.constants, self.pp,
             self.cfg, self.postures, self.excluded, self.limits, buf.sf, buf.grad, buf.djac,
@@ -210,3 +209,45 @@ class CompiledNumericLaw(CompiledChangKhatibLaw):
         """The ``on_invalid_input="hold"`` result into buf (the sides are kept)."""
         buf.copy_from(self.hold_result(g, A, v, held))
         buf.sides_valid = False
+
+
+def warm_up_numeric() -> float:
+    """Compiles (or loads from numba's disk cache) the numeric-model tick by running it
+    once on a dummy planar arm (3 revolute joints about z, task rows ωz, vx, vy; both the
+    posture and the damping bottom level), with the array layouts the controller passes
+    (Drake's column-major matrices, as :func:`~drake_singular.laws.compiled.warm_up`);
+    returns the seconds it took."""
+    import time
+
+    from drake_singular.laws.chang_khatib import ControllerGains
+
+    n, k = 3, 2
+    t0 = time.perf_counter()
+    q = np.array([0.3, 0.4, 0.5])
+    J = np.zeros((6, n), order="F")
+    x = np.cumsum(0.5 * np.cos(np.cumsum(q))[::-1])[::-1]
+    y = np.cumsum(0.5 * np.sin(np.cumsum(q))[::-1])[::-1]
+    J[2, :] = 1.0
+    J[3, :], J[4, :] = -y, x
+    A = np.asfortranarray(np.eye(n) + 0.1)
+    R, p, z = np.eye(3, order="F"), np.array([x[0], y[0], 0.0]), np.zeros(n)
+    terms = (A, z.copy(), z.copy(), J, np.zeros(6), R, p)
+    held = np.zeros((k, 3))
+    desired = (np.eye(3, order="F"), p.copy(), np.zeros(6), np.zeros(6), held)
+    cfg = np.zeros(L.CFG_SIZE + n)
+    cfg[: L.CFG_SIZE] = pack_gains(ControllerGains(), 1e-3)
+    cfg[L.CFG_SIZE :] = 3.0
+    consts = (
+        np.array([2, 3, 4], np.int64), np.array([1, 2], np.int64), np.array([0], np.int64),
+        np.arange(n, dtype=np.int64), np.array([1.5, 0.04, 0.07, 0.0, 0.0, 0.0]),
+        np.array([1, 1], np.int64),
+    )  # fmt: skip
+    buf = NumericTickBuffers(n, k)
+    for on in (1.0, 0.0):
+        pp = np.array([on, 25.0, 10.0, 0.5])
+        numeric_tick(
+            *terms, q, z + 0.1, *desired, np.zeros((k, n)), q.copy(), *consts, pp, cfg,
+            np.ones(k), np.array([0, 1, 5], np.int64), np.full(n, 100.0), buf.sf, buf.grad,
+            buf.djac, buf.hold, buf.t1, buf.sides, buf.lost, buf.out,
+        )  # fmt: skip
+    return time.perf_counter() - t0
