@@ -39,7 +39,7 @@ from drake_singular.kernels.layout import (
     SF_TURN,
     SF_TYPE,
 )
-from drake_singular.kernels.svd import eigvalsh, svd_full, svd_thin, svd_values
+from drake_singular.kernels.svd import eigvalsh, gram, svd_full, svd_thin, svd_values
 
 __all__ = ["NF_SIZE", "NUM_SF_COLS", "jacobian_derivatives", "numeric_analysis"]
 
@@ -321,8 +321,11 @@ def rotational_derivatives(J, dJ, J2, v, moving, tpos, rpos):
         return dJw, A2, False
     Jp = _mm(np.ascontiguousarray(Vt[:r].T) / Sv, np.ascontiguousarray(Uv.T))
     G = _mm(Uv / Sv**2, np.ascontiguousarray(Uv.T))
-    P = _mm(np.ascontiguousarray(Vt[r:].T), np.ascontiguousarray(Vt[r:]))
-    X = _batch_right(_batch_left(Jp, dJv), P)
+    P = gram(Vt[r:], True)  # numpy: Vt[r:].T @ Vt[r:], one buffer: syrk
+    if n <= 12:
+        X = _batch_right(_batch_left(Jp, dJv), P)  # numpy's (Jp ∂J_v) P, n⁴ per tick
+    else:  # Jp (∂J_v P): n³ per tick, equal to numpy's up to rounding
+        X = _batch_left(Jp, _batch_right(dJv, P))
     dP = np.empty(X.shape)
     for j in range(n):
         dP[j] = -X[j] - X[j].T
@@ -486,7 +489,7 @@ def _reduced_null_space(J, dJ, D):
     else:
         Qd = np.empty((m, min(m, d)))
         qr_q(D, Qd)
-    P = np.eye(m) - _mm(Qd, np.ascontiguousarray(Qd.T))
+    P = np.eye(m) - (gram(Qd, False) if d > 1 else _mm(Qd, np.ascontiguousarray(Qd.T)))
     PJ = _mm(P, J)
     r = m - d
     Ur = np.empty((m, m))
@@ -499,16 +502,14 @@ def _reduced_null_space(J, dJ, D):
     for a in range(r):
         inv[a] = 1.0 / max(Sr[a], 1e-300) if Sr[a] > thr else 0.0
     PJ_pinv = _mm(np.ascontiguousarray(Vt[:r].T) * inv, np.ascontiguousarray(Ur[:, :r].T))
+    # H[row] = Nᵀ (∂J[row]/∂q) N (numpy: one einsum; products here, n²·nn per row
+    # instead of n²·nn²: H only feeds c2 and the reach sign, the Type test's numbers)
     nn = N.shape[1]
     H = np.zeros((m, nn, nn))
-    for row in range(m):
-        for a in range(nn):
-            for b in range(nn):
-                acc = 0.0
-                for j in range(n):
-                    for kk in range(n):
-                        acc += N[j, a] * dJ[j, row, kk] * N[kk, b]
-                H[row, a, b] = acc
+    if nn > 0:
+        NT = np.ascontiguousarray(N.T)
+        for row in range(m):
+            H[row] = _mm(_mm(NT, np.ascontiguousarray(dJ[:, row, :])), N)
     return N, PJ_pinv, H, ok
 
 
