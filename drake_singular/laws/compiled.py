@@ -10,10 +10,10 @@ controller calls :meth:`tick_into` on the plant terms. Tested against the oracle
 relative in τ (``tests/test_kernels_*.py``).
 
 Applies to the analytic PUMA model with every task row controlled and E on link6's body;
-elsewhere :meth:`CompiledChangKhatibLaw.from_setup` returns the numpy law (the numeric
-model's closed form is not compiled yet). The analytic model never sets a singularity's
-``coupling`` or ``hold_jacobian`` (the numeric model's, for offset wrists), so the kernels
-mirror the numpy law's branches without them.
+the numeric model with its closed form gets
+:class:`~drake_singular.laws.compiled_numeric.CompiledNumericLaw` (which also honours its
+``coupling``, ``hold_jacobian``, remembered sides and the posture level); elsewhere
+:meth:`CompiledChangKhatibLaw.from_setup` returns the numpy law.
 """
 
 from __future__ import annotations
