@@ -157,7 +157,7 @@ class CompiledTick:
         if system._nominal_port is not None:
             extra["q_nominal"] = system._nominal_posture(context, x)
         law.tick_into(buf, terms, x[:nq], x[nq:], desired, **extra)
-        if law.needs_oracle(buf, x[:nq], terms[3], V_d, A_d):
+        if law.needs_oracle(buf, x[:nq], terms[3], terms[4], V_d, A_d):
             # A joint-space level acts (a joint in its limit buffer, a command scaled to
             # the velocity limits): this tick runs the numpy law, equal to the kernels
             # to 1e-9 where both apply, so the hand-over between them is seamless.
