@@ -310,7 +310,7 @@ def test_compiled_numeric_equals_numpy_1000_states(pairs, arms, name):
     relative on every state whose measures are all ≥ 1e-3, and on ≥ 92 % of the rest.
 
     Measured (seed 4, Python 3.11; kernel-run states, the others handed to the numpy
-    law): PUMA 4 of 230 off, iiwa 38 of 632, planar chain 0 of 943, UR5e-like 9 of 920,
+    law): PUMA 4 of 230 off, iiwa 40 of 631, planar chain 0 of 943, UR5e-like 9 of 920,
     all within 3.2e-4 (m or dimensionless) of a lock, most of two or three at once: there
     the law is discontinuous in rounding (a direction task's eigenvalue at its
     pseudo-inverse cut-off, Λ ~ 1/σ² of a nearly lost row) and the kernel's analysis,
