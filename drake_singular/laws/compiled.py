@@ -10,10 +10,10 @@ controller calls :meth:`tick_into` on the plant terms. Tested against the oracle
 relative in τ (``tests/test_kernels_*.py``).
 
 Applies to the analytic PUMA model with every task row controlled and E on link6's body;
-elsewhere :meth:`CompiledChangKhatibLaw.from_setup` returns the numpy law (the numeric
-model's closed form is not compiled yet). The analytic model never sets a singularity's
-``coupling`` or ``hold_jacobian`` (the numeric model's, for offset wrists), so the kernels
-mirror the numpy law's branches without them.
+the numeric model with its closed form gets
+:class:`~drake_singular.laws.compiled_numeric.CompiledNumericLaw` (which also honours its
+``coupling``, ``hold_jacobian``, remembered sides and the posture level); elsewhere
+:meth:`CompiledChangKhatibLaw.from_setup` returns the numpy law.
 """
 
 from __future__ import annotations
@@ -66,6 +66,8 @@ class CompiledChangKhatibLaw(ChangKhatibLaw):
     """
 
     compiled = True
+    #: the numeric model's law (laws.compiled_numeric) takes the other tick interface
+    numeric = False
 
     def __init__(self, *, puma: tuple[np.ndarray, np.ndarray], names: tuple, **kwargs: Any):
         super().__init__(**kwargs)
@@ -109,9 +111,15 @@ class CompiledChangKhatibLaw(ChangKhatibLaw):
 
     @classmethod
     def from_setup(cls, setup: LawSetup) -> ChangKhatibLaw:  # type: ignore[override]
-        """The compiled law where it applies (see the module docstring), else the numpy
+        """The compiled law where it applies (see the module docstring; the numeric model:
+        :class:`~drake_singular.laws.compiled_numeric.CompiledNumericLaw`), else the numpy
         ChangKhatibLaw of the same setup."""
         model = setup.singularities
+        from drake_singular.laws.compiled_numeric import CompiledNumericLaw
+
+        numeric = CompiledNumericLaw.from_setup(setup)
+        if numeric is not None:
+            return numeric
         puma = None
         # the posture level is not compiled (it only acts where the arm is redundant)
         if type(model) is Puma560Singularities and not setup.excluded_rows and not setup.posture:
@@ -223,10 +231,12 @@ def puma_constants(
     return pc, idx
 
 
-def warm_up() -> float:
+def warm_up(numeric: bool = True) -> float:
     """Compiles (or loads from numba's disk cache) the compiled tick by running it once
-    on a dummy state, with the array layouts the controller passes (Drake's); returns
-    the seconds it took. A fresh cache costs the JIT's full
+    on a dummy state, with the array layouts the controller passes (Drake's) — the PUMA's
+    and, with ``numeric``, the numeric model's
+    (:func:`~drake_singular.laws.compiled_numeric.warm_up_numeric`); returns the seconds
+    it took. A fresh cache costs the JIT's full
     compile; processes that start later (sweep workers) then load it from disk."""
     import time
 
@@ -257,4 +267,8 @@ def warm_up() -> float:
                   np.ones(k), np.zeros(0, np.int64), np.full(n, 100.0), jc, buf.ws, buf.sf,
                   buf.grad, buf.djac, buf.t1, buf.out, mode)  # fmt: skip
     check_inputs(np.zeros(2 * n), np.zeros(6), np.zeros(6), np.eye(4, order="F"))
+    if numeric:
+        from drake_singular.laws.compiled_numeric import warm_up_numeric
+
+        warm_up_numeric()
     return time.perf_counter() - t0

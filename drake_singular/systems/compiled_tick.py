@@ -95,6 +95,7 @@ class CompiledTick:
         )
         deps = {port.ticket() for port in inputs}
         deps |= {system.discrete_state_ticket(held_index), self.terms.ticket()}
+        deps |= system._joint_space_tickets()  # the sides, the nominal posture (if any)
         self.tick = system.DeclareCacheEntry(
             "singularity control tick",
             ValueProducer(
@@ -198,6 +199,22 @@ class CompiledTick:
                     return scratch.held
         return self.buffers(context).held
 
+    def _numeric_tick(
+        self, buf: Any, x: Any, M: Any, V_d: Any, A_d: Any, held: Any, terms: tuple, extra: dict
+    ) -> bool:
+        """The numeric model's compiled tick (laws.compiled_numeric) into ``buf``, on the
+        layouts it was compiled for (writeable copies; R and p of Ep split from X_WE);
+        returns whether the tick needs the numpy law."""
+        law, nq = self._law, self._nq
+        A, b, g, J, Jdotv, X_WE = terms
+        q, v = np.array(x[:nq]), np.array(x[nq:])
+        V_d, A_d = np.array(V_d), np.array(A_d)
+        desired = (np.array(M[:3, :3]), np.array(M[:3, 3]), V_d, A_d,
+                   np.array(held).reshape(self._k, 3))  # fmt: skip
+        plant_terms = (A, b, g, J, Jdotv, np.array(X_WE[:3, :3]), np.array(X_WE[:3, 3]))
+        law.tick_into(buf, plant_terms, q, v, desired, **extra)
+        return bool(law.needs_oracle(buf, q, J, Jdotv, V_d, A_d))
+
     def _calc_terms(self, context: Any, abstract_value: Any) -> None:
         holder = abstract_value.get_mutable_value()
         pc, plant, E, p, W = holder.plant_context, self._plant, self._frame_E, self._p, self._W
@@ -237,10 +254,19 @@ class CompiledTick:
             return
         terms_value = self.terms.EvalAbstract(context).get_value()
         terms = terms_value.result
-        needs_oracle = law.tick_into(
-            buf, x, M, V_d, A_d, held, terms, terms_value.held_scratch, terms_value.analysed
-        )
-        terms_value.analysed = True
+        system = self._system
+        extra: dict[str, Any] = {}  # the numeric law's remembered sides and nominal posture
+        if system._sides_index is not None:
+            extra["sides"] = system._sides(context)
+        if system._nominal_port is not None:
+            extra["q_nominal"] = system._nominal_posture(context, x)
+        if law.numeric:
+            needs_oracle = self._numeric_tick(buf, x, M, V_d, A_d, held, terms, extra)
+        else:
+            needs_oracle = law.tick_into(
+                buf, x, M, V_d, A_d, held, terms, terms_value.held_scratch, terms_value.analysed
+            )
+            terms_value.analysed = True
         if needs_oracle:
             # A joint-space level acts (a joint in its limit buffer, a command scaled to
             # the velocity limits): this tick runs the numpy law, equal to the kernels
@@ -255,5 +281,9 @@ class CompiledTick:
                 V_WE=J @ v, q=np.array(x[:nq]),
             )  # fmt: skip
             held_k = np.array(held).reshape(self._k, 3)
-            result = law.compute(full, v, sings, DesiredMotion(X_d, V_d, A_d), held_k)
+            motion = DesiredMotion(X_d, V_d, A_d, extra.get("q_nominal"))
+            if "sides" in extra:
+                result = law.compute(full, v, sings, motion, held_k, sides=extra["sides"])
+            else:
+                result = law.compute(full, v, sings, motion, held_k)
             buf.copy_from(result)

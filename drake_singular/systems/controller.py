@@ -407,6 +407,12 @@ class SingularityController(LeafSystem):
             discrete_state.get_mutable_vector(self._held_index).SetFromVector(
                 compiled_held.reshape(-1)
             )
+            if self._sides_index is not None:  # the numeric law's remembered sides
+                buf = self._compiled.buffers(context)
+                if buf.sides_valid:
+                    discrete_state.get_mutable_vector(self._sides_index).SetFromVector(
+                        buf.sides.reshape(-1)
+                    )
             return
         held = sides = None
         if self._tick.is_out_of_date(context):
