@@ -126,7 +126,7 @@ def run_command(args: argparse.Namespace) -> int:
     for p in paths.values():
         p.parent.mkdir(parents=True, exist_ok=True)
     if args.controller == "singularity" and scenario.robot == "puma560" and not args.quiet:
-        _prepare_compiled_tick()
+        _prepare_compiled_tick(numeric=scenario.singularity_model == "numeric")
     result = run_and_write(
         scenario,
         controller=args.controller,
@@ -141,9 +141,10 @@ def run_command(args: argparse.Namespace) -> int:
     return 0 if result.passed else 1
 
 
-def _prepare_compiled_tick() -> None:
+def _prepare_compiled_tick(numeric: bool) -> None:
     """Compiles (first run) or loads (later runs) the compiled control tick, saying so: the
-    first compile takes about a minute, which would otherwise look like a hang."""
+    first compile takes about a minute, which would otherwise look like a hang (the numeric
+    model's tick only where the scenario uses it: another minute)."""
     import sys
 
     from drake_singular.laws.compiled import warm_up
@@ -151,7 +152,7 @@ def _prepare_compiled_tick() -> None:
     print(
         "preparing the compiled control tick (the first run compiles it once)...", file=sys.stderr
     )
-    seconds = warm_up()
+    seconds = warm_up(numeric=numeric)
     if seconds > 2.0:
         print(f"compiled in {seconds:.0f} s; cached for later runs", file=sys.stderr)
 

@@ -12,6 +12,7 @@ import numpy as np
 from numba import njit
 
 from drake_singular.kernels.blend import _axis
+from drake_singular.kernels.coupled import has_coupling, lost_rate, rate_limited, type2_demand
 from drake_singular.kernels.layout import (
     DT,
     KD_DIR,
@@ -95,6 +96,7 @@ def strategy_tasks(
                 if mapped and rate > 0.0:
                     ff = min(1.0, 0.5 * cfg[KD_MEAS] * abs(s_d) / rate)
                     sd_d, sdd_d = ff * sd_d, ff * sdd_d
+            sd_d, sdd_d = rate_limited(grad[i], sd_d, sdd_d, cfg)
             s_dot = grad[i] @ v
             st_J[i, 0] = grad[i]
             st_x[i, 0] = sdd_d + cfg[KD_MEAS] * (sd_d - s_dot) + cfg[KP_MEAS] * (s_d - s)
@@ -110,7 +112,7 @@ def strategy_tasks(
             held[i],
             sf[i, SF_TURN : SF_TURN + 3],
             sf[i, SF_HASTURN] != 0.0,
-            V_d[o : o + 3].copy(),
+            type2_demand(sf, i, V_d, o),
             turn_speed,
             cfg[MAX_TURN_RATE] * dt,
             target,
@@ -131,5 +133,8 @@ def strategy_tasks(
             if amount == 0.0 or (which == 1 and not has_dp):
                 continue
             ax = c if which == 0 else d_perp
-            along = (Fstar[o : o + 3] - damp) @ ax
+            if which == 0 and has_coupling(sf, i):
+                along = lost_rate(sf, i, Fstar + Kd * V)
+            else:
+                along = (Fstar[o : o + 3] - damp) @ ax
             fade[o : o + 3] -= amount * along * ax
