@@ -96,8 +96,12 @@ def test_allowed_graph_is_acyclic():
     assert done == set(ALLOWED)
 
 
-#: What the compiled kernels may import besides ``errors`` (no Drake, no Python objects).
-KERNEL_IMPORTS = {"numpy", "numba", "llvmlite", "scipy", "glob", "os", "math", "__future__"}
+#: What the compiled kernels may import besides ``errors`` (no Drake, no Python objects;
+#: hashlib and pathlib for the package's own numba-cache check in kernels/__init__.py).
+KERNEL_IMPORTS = {
+    "numpy", "numba", "llvmlite", "scipy", "glob", "os", "math", "__future__", "hashlib",
+    "pathlib",
+}  # fmt: skip
 
 
 @pytest.mark.parametrize("path", sorted((PACKAGE / "kernels").glob("*.py")), ids=lambda p: p.name)

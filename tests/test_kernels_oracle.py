@@ -126,3 +126,24 @@ def test_replay_of_every_scenario(name):
         X, V, A = _desired_inputs(loop.trajectory, t)
         a, _ = pair.assert_equal(np.r_[q, v], X, V, A, held)
         held = a["held"]
+
+
+def test_stale_numba_caches_are_dropped_when_a_kernel_source_changes():
+    """numba checks a cached function only against its own file, so a caller whose file
+    did not change is loaded with the machine code it linked from a changed callee: the
+    package drops its caches when the kernels' sources hash differently."""
+    from pathlib import Path
+
+    import drake_singular.kernels as K
+
+    cache = Path(K.__file__).parent / "__pycache__"
+    marker = cache / "kernels-source.sha256"
+    key = marker.read_text()
+    fake = cache / "zz_stale_probe.nbi"
+    fake.write_bytes(b"stale")
+    K._drop_stale_numba_caches()
+    assert fake.exists()  # same sources: the caches stay
+    marker.write_text("0" * 64)  # as after an edit or an upgrade
+    K._drop_stale_numba_caches()
+    assert not fake.exists()
+    assert marker.read_text() == key
