@@ -125,8 +125,10 @@ def run_command(args: argparse.Namespace) -> int:
     }
     for p in paths.values():
         p.parent.mkdir(parents=True, exist_ok=True)
-    if args.controller == "singularity" and scenario.robot == "puma560" and not args.quiet:
-        _prepare_compiled_tick(numeric=scenario.singularity_model == "numeric")
+    if args.controller == "singularity" and not args.quiet:
+        # the PUMA's analytic model, or the numeric one (every other arm)
+        numeric = scenario.robot != "puma560" or scenario.singularity_model == "numeric"
+        _prepare_compiled_tick(numeric=numeric)
     result = run_and_write(
         scenario,
         controller=args.controller,
