@@ -158,11 +158,7 @@ class CompiledChangKhatibLaw(ChangKhatibLaw):
         whether the tick needs the joint-space levels the kernels do not compute (a joint
         in its limit buffer, or a command to scale to the velocity limits): then the
         caller runs the numpy law for it instead."""
-        code = puma_tick(
-            x, X_d, V_d, A_d, held, *terms, self.pc, self.idx, self.cfg, self.postures,
-            self.excluded, self.limits, self.jc, buf.ws, analysis.sf, analysis.grad,
-            analysis.djac, buf.t1, buf.out, ANALYSED if analysed else 0,
-        )  # fmt: skip
+        code = self._puma_tick(buf, analysis, x, X_d, V_d, A_d, held, terms, analysed, 0)
         buf.finite = bool(code & FINITE)
         buf.fault = False
         return bool(code & NEEDS_ORACLE)
@@ -183,12 +179,32 @@ class CompiledChangKhatibLaw(ChangKhatibLaw):
         they follow from the singularities alone (no strategy weight > 0, no joint-space
         level acting); returns whether they did (else ``buf`` holds partial values and
         the caller needs the full tick)."""
-        code = puma_tick(
-            x, X_d, V_d, A_d, held, *terms, self.pc, self.idx, self.cfg, self.postures,
-            self.excluded, self.limits, self.jc, buf.ws, buf.sf, buf.grad, buf.djac, buf.t1,
-            buf.out, HELD_ONLY | (ANALYSED if analysed else 0),
-        )  # fmt: skip
+        code = self._puma_tick(buf, buf, x, X_d, V_d, A_d, held, terms, analysed, HELD_ONLY)
         return bool(code & HELD_READY)
+
+    def _puma_tick(
+        self,
+        buf: TickBuffers,
+        analysis: TickBuffers,
+        x: Any,
+        X_d: Any,
+        V_d: Any,
+        A_d: Any,
+        held: Any,
+        terms: tuple,
+        analysed: bool,
+        mode: int,
+    ) -> int:
+        """The one call of the compiled tick (kernels.chang_khatib.puma_tick) shared by
+        :meth:`tick_into` and :meth:`held_into`: outputs in ``buf``, the analysis in
+        ``analysis.sf/grad/djac``; returns its code."""
+        return int(
+            puma_tick(
+                x, X_d, V_d, A_d, held, *terms, self.pc, self.idx, self.cfg, self.postures,
+                self.excluded, self.limits, self.jc, buf.ws, analysis.sf, analysis.grad,
+                analysis.djac, buf.t1, buf.out, mode | (ANALYSED if analysed else 0),
+            )
+        )  # fmt: skip
 
     def hold_into(self, buf: TickBuffers, g: Any, A: Any, v: Any, held: np.ndarray) -> None:
         """The ``on_invalid_input="hold"`` result (gravity plus joint damping) into buf."""
