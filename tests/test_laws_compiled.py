@@ -136,7 +136,7 @@ def test_extreme_inputs_give_finite_torques_within_limits(
 
 def test_the_plant_terms_are_evaluated_once_per_step(monkeypatch):
     """Closed loop: the plant terms (the tick's only Drake calls) are evaluated once per
-    control step, although Drake evaluates the tick twice (update and loggers)."""
+    control step."""
     from drake_singular.scenarios import load_scenario
     from drake_singular.scenarios.closed_loop import build_closed_loop
     from drake_singular.systems import compiled_tick
@@ -158,6 +158,15 @@ def test_the_plant_terms_are_evaluated_once_per_step(monkeypatch):
     assert steps <= len(calls) <= steps + 1, len(calls)
 
 
+def _updated_held(c, ctx):
+    """The held directions the controller's update stores from ``ctx`` (its forced twin
+    of the periodic unrestricted update, into a scratch State)."""
+    scratch = c.CreateDefaultContext()
+    scratch.SetDiscreteState(ctx.get_discrete_state())
+    c.CalcForcedUnrestrictedUpdate(ctx, scratch.get_mutable_state())
+    return np.array(scratch.get_discrete_state(0).get_value())
+
+
 @pytest.mark.parametrize("names", SNAP_SETS, ids=label)
 @settings(max_examples=15, **SETTINGS)
 @given(
@@ -170,50 +179,55 @@ def test_the_plant_terms_are_evaluated_once_per_step(monkeypatch):
     A=vectors(6, -1.0, 1.0),
     held=__import__("hypothesis").strategies.lists(held_direction(), min_size=3, max_size=3),
 )
-def test_held_without_torques_equals_the_ticks_bit_for_bit(
+def test_the_held_update_stores_the_ticks_held_directions(
     pair, puma, names, q_raw, off, v, offset, rotation, V, A, held
 ):
-    """The periodic update's held directions computed without the torques (outside every
-    neighbourhood) are the full tick's, bit for bit; elsewhere it runs the tick."""
+    """The held-direction update stores the held directions of the tick at its own
+    Context, bit for bit, in and around every lock (h_{k+1} = H(t_k, x_k, h_k))."""
     c, ctx = pair.compiled, pair.ctx[pair.compiled]
     q = puma.model.snap_to(np.asarray(q_raw, float), names) + off
     fix(c, ctx, np.r_[q, v], desired(pose(c, q), offset, rotation, 1.0), V, A)
     ctx.SetDiscreteState(held_array(held).reshape(-1))
-    compiled = c._compiled
-    assert compiled.tick.is_out_of_date(ctx)
-    got = np.array(compiled.held(ctx))
-    want = np.array(compiled.buffers(ctx).held)
+    want = np.array(c._compiled.buffers(ctx).held).reshape(-1)
+    got = _updated_held(c, ctx)
     assert np.array_equal(got, want) and np.array_equal(np.signbit(got), np.signbit(want))
 
 
-def test_the_held_update_without_torques_changes_no_result(monkeypatch):
-    """Closed loop: with the held-only update (the tick runs once per step outside the
-    neighbourhoods) every logged value equals the run where the update evaluates the
-    whole tick, bit for bit."""
-    from drake_singular.scenarios.run import run_scenario
+def test_the_held_update_reads_the_tick_of_the_step_in_a_closed_loop(monkeypatch):
+    """Closed loop: the update runs on the Context the step's torque was computed at, so
+    the tick runs once per step (not twice: the update and the loggers), and the held
+    directions after a step are those of the tick published before it."""
+    from drake_singular.scenarios import load_scenario
+    from drake_singular.scenarios.closed_loop import build_closed_loop
+    from drake_singular.systems import compiled_tick
 
-    logs, counts = [], []
-    for allow in (True, False):
-        law_held = CompiledChangKhatibLaw.held_into
-        calls = {"held": 0}
+    calls = []
+    original = compiled_tick.CompiledTick._calc
+    monkeypatch.setattr(
+        compiled_tick.CompiledTick,
+        "_calc",
+        lambda self, *a: (calls.append(1), original(self, *a))[1],
+    )
+    sc = load_scenario("line_through_wrist")
+    loop = build_closed_loop(sc)
+    c = loop.controller
+    sim = loop.make_simulator()
+    cctx = c.GetMyContextFromRoot(sim.get_context())
+    calls.clear()
+    steps, changed = 300, 0
+    for i in range(steps):
+        before = np.array(c._compiled.buffers(cctx).held).reshape(-1)
+        sim.AdvanceTo((i + 1) * sc.time_step)
+        after = np.array(cctx.get_discrete_state(0).get_value())
+        assert np.array_equal(after, before), i
+        changed += not np.array_equal(after, np.array(c._compiled.buffers(cctx).held).reshape(-1))
+    assert steps <= len(calls) <= steps + 1, len(calls)
+    assert changed > 0  # the held directions did move during the crossing
 
-        def held_into(self, *a, allow=allow, law_held=law_held, calls=calls):
-            calls["held"] += 1
-            ready = law_held(self, *a)  # (it also leaves this state's analysis)
-            return ready if allow else False
 
-        monkeypatch.setattr(CompiledChangKhatibLaw, "held_into", held_into)
-        logs.append(run_scenario("line_through_wrist").log)
-        counts.append(calls["held"])
-    assert counts[0] > 0
-    for key in logs[0]:
-        a, b = np.asarray(logs[0][key]), np.asarray(logs[1][key])
-        assert a.shape == b.shape and np.array_equal(a, b), key
-
-
-def test_held_update_runs_the_tick_where_a_joint_level_acts(pair, puma_plant, monkeypatch):
-    """A joint inside its limit buffer (the tick hands over to the numpy law): the
-    held-only update declines and the update reads the (numpy) tick's held directions."""
+def test_held_update_stores_the_numpy_ticks_held_where_a_joint_level_acts(pair, puma_plant):
+    """A joint inside its limit buffer (the tick hands over to the numpy law): the update
+    stores that tick's held directions."""
     from drake_singular.laws.joint_space import DEFAULT_LIMIT_BUFFER
 
     c, ctx = pair.compiled, pair.ctx[pair.compiled]
@@ -221,13 +235,6 @@ def test_held_update_runs_the_tick_where_a_joint_level_acts(pair, puma_plant, mo
     q = np.array([0.0, lo[1] + 0.5 * DEFAULT_LIMIT_BUFFER, -1.0, 0.3, 0.6, 0.1])
     fix(c, ctx, np.r_[q, np.zeros(6)], pose(c, q), np.zeros(6), np.zeros(6))
     ctx.SetDiscreteState(np.zeros(9))
-    answers = []
-    original = CompiledChangKhatibLaw.held_into
-    monkeypatch.setattr(
-        CompiledChangKhatibLaw,
-        "held_into",
-        lambda self, *a: (answers.append(original(self, *a)), answers[-1])[1],
-    )
-    got = np.array(c._compiled.held(ctx))
-    assert answers == [False]
-    assert np.array_equal(got, c._compiled.buffers(ctx).held)
+    buf = c._compiled.buffers(ctx)
+    assert np.any(buf.held != 0.0)
+    assert np.array_equal(_updated_held(c, ctx), np.array(buf.held).reshape(-1))

@@ -31,7 +31,7 @@ class TickBuffers:
     Attributes (SI, W): tau, tau_unclipped, clipped (n); task_error (6); measures,
     active, weights (k); directions (k×6, and ``directions_flat`` 6k); held (k×3);
     finite, fault (bool). Scratch: sf, grad, djac, t1 and ``ws`` (the per-call copies of
-    kernels.held, for ``nq`` positions, default n).
+    kernels.tick_check, for ``nq`` positions, default n).
     """
 
     __slots__ = (
@@ -82,14 +82,14 @@ class TickBuffers:
 
 
 def ws_size(nq: int, n: int, k: int) -> int:
-    """Length of a ``ws`` array (layout: kernels.held)."""
+    """Length of a ``ws`` array (layout: kernels.tick_check)."""
     return nq + n + 9 + 3 + 3 * k + 9 + 3
 
 
 def pack_joint_check(
     rate_binds, damping, lo_edge, hi_edge, cat_gain, cat_max, kd_rows, eps, limit_fraction
 ) -> np.ndarray:
-    """The ``jc`` array (layout: kernels.held)."""
+    """The ``jc`` array (layout: kernels.tick_check)."""
     lf = np.asarray(limit_fraction, dtype=float).reshape(-1)
     head = np.array([1.0 if rate_binds else 0.0, float(damping), float(lf.shape[0])])
     parts = (head, lo_edge, hi_edge, cat_gain, cat_max, kd_rows, eps, lf)

@@ -15,20 +15,13 @@ import numpy as np
 from numba import njit
 
 from drake_singular.kernels.blend import blended_torques
-from drake_singular.kernels.held import (
-    ANALYSED,
-    FINITE,
-    HELD_ONLY,
-    NEEDS_ORACLE,
-    held_without_torques,
-    joint_check,
-)
 from drake_singular.kernels.layout import BLEND, KD_NULL, KD_ORI, KD_POS, SF_DIR, SF_EPS, SF_MEAS
 from drake_singular.kernels.linalg import mass_matrix_inverse
 from drake_singular.kernels.opspace import osc_torques
 from drake_singular.kernels.puma560 import elbow_targets, puma_analysis
 from drake_singular.kernels.targets import blend_weight, desired_task_acceleration, per_row
 from drake_singular.kernels.tasks import strategy_tasks
+from drake_singular.kernels.tick_check import ANALYSED, FINITE, NEEDS_ORACLE, joint_check
 
 
 @njit(cache=True, error_model="numpy")
@@ -171,8 +164,7 @@ def puma_tick(x, X_d, V_d, A_d, held_in, A, b, g, J, Jdotv, X_WE, pc, idx, cfg, 
     X_WE into sf/grad/djac (unless ``mode`` has ANALYSED: they hold it for this state
     already), the elbow's Type 1 target from the desired wrist-centre motion, then
     :func:`law` and the joint-space check (returns FINITE | NEEDS_ORACLE bits of
-    kernels.held), or with ``mode`` HELD_ONLY only the held directions where they follow
-    without torques (kernels.held.held_without_torques: HELD_READY, or 0)."""
+    kernels.tick_check)."""
     n, k = grad.shape[1], sf.shape[0]
     nq = x.shape[0] - n
     q, v = ws[0:nq], ws[nq : nq + n]
@@ -198,11 +190,6 @@ def puma_tick(x, X_d, V_d, A_d, held_in, A, b, g, J, Jdotv, X_WE, pc, idx, cfg, 
         puma_analysis(pc, idx, J, R, p, q, v, sf, grad, djac)
     t1[:, :] = 0.0
     elbow_targets(pc, p_d, V_d[3:6].copy(), A_d[3:6].copy(), t1[0])
-    if mode & HELD_ONLY:
-        return held_without_torques(
-            J, Jdotv, R, p, q, v, R_d, p_d, V_d, A_d, held, sf, grad, djac, t1, cfg, postures, jc,
-            out,
-        )  # fmt: skip
     finite = law(A, b, g, J, Jdotv, R, p, v, R_d, p_d, V_d, A_d, held, sf, grad, djac, t1, cfg,
                  postures, excluded, limits, out)  # fmt: skip
     code = FINITE if finite else 0

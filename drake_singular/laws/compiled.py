@@ -29,8 +29,8 @@ from pydrake.multibody.tree import JacobianWrtVariable
 from drake_singular.kernels import layout as L
 from drake_singular.kernels.buffers import TickBuffers, pack_gains, pack_joint_check
 from drake_singular.kernels.chang_khatib import puma_tick as _puma_tick
-from drake_singular.kernels.held import ANALYSED, FINITE, HELD_ONLY, HELD_READY, NEEDS_ORACLE
 from drake_singular.kernels.inputs import check_inputs
+from drake_singular.kernels.tick_check import ANALYSED, FINITE, NEEDS_ORACLE
 from drake_singular.laws.base import LawSetup
 from drake_singular.laws.chang_khatib import ChangKhatibLaw, ControllerGains
 from drake_singular.singularities.puma560 import PUMA560_JOINT_NAMES, Puma560Singularities
@@ -82,7 +82,7 @@ class CompiledChangKhatibLaw(ChangKhatibLaw):
         self._pack_joint_space()
 
     def _pack_joint_space(self) -> None:
-        """The constants of the compiled joint-space check (``jc``, kernels.held): where
+        """The constants of the compiled joint-space check (``jc``, kernels.tick_check): where
         it holds, the tick runs the numpy law instead (:meth:`tick_into`)."""
         cfg, n = self.config, self.n
         lim, vel = cfg.joint_limits, cfg.velocity_limits
@@ -158,53 +158,14 @@ class CompiledChangKhatibLaw(ChangKhatibLaw):
         whether the tick needs the joint-space levels the kernels do not compute (a joint
         in its limit buffer, or a command to scale to the velocity limits): then the
         caller runs the numpy law for it instead."""
-        code = self._puma_tick(buf, analysis, x, X_d, V_d, A_d, held, terms, analysed, 0)
+        code = puma_tick(
+            x, X_d, V_d, A_d, held, *terms, self.pc, self.idx, self.cfg, self.postures,
+            self.excluded, self.limits, self.jc, buf.ws, analysis.sf, analysis.grad,
+            analysis.djac, buf.t1, buf.out, ANALYSED if analysed else 0,
+        )  # fmt: skip
         buf.finite = bool(code & FINITE)
         buf.fault = False
         return bool(code & NEEDS_ORACLE)
-
-    def held_into(
-        self,
-        buf: TickBuffers,
-        x: Any,
-        X_d: Any,
-        V_d: Any,
-        A_d: Any,
-        held: Any,
-        terms: tuple,
-        analysed: bool = False,
-    ) -> bool:
-        """The held directions of the tick at these arguments (:meth:`tick_into`'s; the
-        analysis in ``buf.sf/grad/djac``) into ``buf.held`` without its torques, where
-        they follow from the singularities alone (no strategy weight > 0, no joint-space
-        level acting); returns whether they did (else ``buf`` holds partial values and
-        the caller needs the full tick)."""
-        code = self._puma_tick(buf, buf, x, X_d, V_d, A_d, held, terms, analysed, HELD_ONLY)
-        return bool(code & HELD_READY)
-
-    def _puma_tick(
-        self,
-        buf: TickBuffers,
-        analysis: TickBuffers,
-        x: Any,
-        X_d: Any,
-        V_d: Any,
-        A_d: Any,
-        held: Any,
-        terms: tuple,
-        analysed: bool,
-        mode: int,
-    ) -> int:
-        """The one call of the compiled tick (kernels.chang_khatib.puma_tick) shared by
-        :meth:`tick_into` and :meth:`held_into`: outputs in ``buf``, the analysis in
-        ``analysis.sf/grad/djac``; returns its code."""
-        return int(
-            puma_tick(
-                x, X_d, V_d, A_d, held, *terms, self.pc, self.idx, self.cfg, self.postures,
-                self.excluded, self.limits, self.jc, buf.ws, analysis.sf, analysis.grad,
-                analysis.djac, buf.t1, buf.out, mode | (ANALYSED if analysed else 0),
-            )
-        )  # fmt: skip
 
     def hold_into(self, buf: TickBuffers, g: Any, A: Any, v: Any, held: np.ndarray) -> None:
         """The ``on_invalid_input="hold"`` result (gravity plus joint damping) into buf."""
@@ -277,7 +238,7 @@ def warm_up(numeric: bool = True) -> float:
     )  # fmt: skip
     cfg = pack_gains(ControllerGains(), 1e-3)
     x = np.r_[z + 0.3, z]
-    for mode in (0, HELD_ONLY, ANALYSED):
+    for mode in (0, ANALYSED):
         puma_tick(x, X.copy(order="F"), np.zeros(6), np.zeros(6), held, A, z.copy(), z.copy(),
                   J, np.zeros(6), X.copy(order="F"), pc, np.arange(n, dtype=np.int64), cfg,
                   np.ones(k), np.zeros(0, np.int64), np.full(n, 100.0), jc, buf.ws, buf.sf,

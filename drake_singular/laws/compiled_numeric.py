@@ -166,10 +166,6 @@ class CompiledNumericLaw(CompiledChangKhatibLaw):
         """One Context's output buffers."""
         return NumericTickBuffers(self.n, self.k)
 
-    def held_into(self, buf: Any, *args: Any, **kwargs: Any) -> bool:  # type: ignore[override]
-        """Never: the periodic update reads the full tick (its sides too)."""
-        return False
-
     def tick_into(  # type: ignore[override]
         self,
         buf: NumericTickBuffers,

@@ -2,14 +2,13 @@
 (:class:`~drake_singular.laws.compiled.CompiledChangKhatibLaw`).
 
 Two entries: the plant terms (A, C v, g, J, J̇v and the 4×4 pose X_WE of Ep — the
-tick's only Drake calls), keyed on the state alone, and the tick, whose value is one
-Context's :class:`~drake_singular.kernels.buffers.TickBuffers`. In a closed-loop step
-Drake needs the tick's held directions at one (state, held, time) — the periodic update,
-after the plant's step — and the whole tick at the same state with the updated held
-directions and the next time (the loggers, and the plant's next step). The terms are
-computed once for both; where the held directions follow from the singularities alone
-(outside every neighbourhood) the update computes only them (:meth:`CompiledTick.held`),
-as the numpy path does (``held_without_torques``), and the tick runs once per step.
+tick's only Drake calls) with the singularity analysis of that state, keyed on the state
+alone, and the tick, whose value is one Context's
+:class:`~drake_singular.kernels.buffers.TickBuffers`. The held-direction update is an
+unrestricted update computed from the Context the step's torque came from, so in a
+closed loop it reads the tick's cache and the tick runs once per step. Where Drake
+evaluates the tick twice at one state (the plant's discrete update after ours, with the
+updated held directions), the terms and the analysis are computed once for both.
 
 Drake's arrays go to the kernels as Drake returns them (C vectors, column-major
 matrices, the held discrete state read-only): the one specialization ``warm_up``
@@ -54,16 +53,14 @@ class _Buffers:
 
 class _Terms:
     """Per-context value of the plant-terms entry: a plant Context, the terms and the
-    scratch of the held-only update (:meth:`CompiledTick.held`)."""
+    singularity analysis of this state (``analysis.sf/grad/djac``, once ``analysed``)."""
 
     def __init__(self, plant_context: Any, law: Any, nq: int):
         self.plant_context = plant_context
         self.law = law
         self.nq = nq
         self.result: tuple = ()
-        # the singularity analysis of this state (sf/grad/djac), shared by the held-only
-        # update and the tick, and the held-only update's outputs
-        self.held_scratch = law.new_buffers(nq)
+        self.analysis = law.new_buffers(nq)  # its sf/grad/djac: shared by ticks at this state
         self.analysed = False
 
     def __deepcopy__(self, memo: dict) -> _Terms:
@@ -177,26 +174,7 @@ class CompiledTick:
             )
 
     def held(self, context: Any) -> np.ndarray:
-        """The held directions (k×3) of the tick at ``context``, for the periodic update:
-        the tick's own if it is up to date or needed anyway (a strategy weight > 0, a
-        joint-space level acting, an invalid input), else computed without the torques
-        (equal to the tick's bit for bit: the same kernels on the same arrays)."""
-        if self.tick.is_out_of_date(context):
-            state, X_port, V_port, A_port = self._ports
-            x = state.Eval(context)
-            X_d = X_port.EvalAbstract(context).get_value().GetAsMatrix4()
-            V_d = V_port.Eval(context)
-            A_d = A_port.Eval(context)
-            if not check_inputs(x, V_d, A_d, X_d):
-                held = context.get_discrete_state(self._held_index).get_value()
-                value = self.terms.EvalAbstract(context).get_value()
-                scratch = value.held_scratch
-                ready = self._law.held_into(
-                    scratch, x, X_d, V_d, A_d, held, value.result, value.analysed
-                )
-                value.analysed = True
-                if ready:
-                    return scratch.held
+        """The held directions (k×3) of the tick at ``context``, for the held update."""
         return self.buffers(context).held
 
     def _numeric_tick(
@@ -264,7 +242,7 @@ class CompiledTick:
             needs_oracle = self._numeric_tick(buf, x, M, V_d, A_d, held, terms, extra)
         else:
             needs_oracle = law.tick_into(
-                buf, x, M, V_d, A_d, held, terms, terms_value.held_scratch, terms_value.analysed
+                buf, x, M, V_d, A_d, held, terms, terms_value.analysis, terms_value.analysed
             )
             terms_value.analysed = True
         if needs_oracle:

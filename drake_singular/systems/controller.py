@@ -229,7 +229,14 @@ class SingularityController(LeafSystem):
         self._A_port = self.DeclareVectorInputPort("A_WE_desired", 6)
         # Discrete state: the held Type 2 directions (k×3, zeros = not yet held).
         self._held_index = self.DeclareDiscreteState(3 * k)
-        self.DeclarePeriodicDiscreteUpdateEvent(control_period, 0.0, self._update_held)
+        # An unrestricted update: Drake computes every unrestricted update of a step from
+        # one Context, the one the step's torque was computed at, and MultibodyPlant's
+        # own discrete step is one (its default sampled output ports). So the held
+        # directions the tick used become the state (h_{k+1} = H(t_k, x_k, h_k)) and the
+        # update reads the tick's cache instead of a second tick at the stepped state.
+        self.DeclarePeriodicUnrestrictedUpdateEvent(control_period, 0.0, self._update_held)
+        # the same update on demand (CalcForcedUnrestrictedUpdate), to step it by hand
+        self.DeclareForcedUnrestrictedUpdateEvent(self._update_held)
         self._sides_index = None
         if self._law.uses_sides:
             # the remembered sides of unsigned measures (k×n; zeros = not yet known)
@@ -399,10 +406,11 @@ class SingularityController(LeafSystem):
         self._plant.SetPositionsAndVelocities(holder.plant_context, x)
         holder.result = self._model.analyze(self._plant, holder.plant_context, x[self._nq :])
 
-    def _update_held(self, context: Any, discrete_state: Any) -> None:
+    def _update_held(self, context: Any, state: Any) -> None:
+        discrete_state = state.get_mutable_discrete_state()
         if not self._law.uses_held:
             return  # the law holds no direction: the held state stays zero, unused
-        if self._compiled is not None:  # the tick's held, without its torques if it can
+        if self._compiled is not None:  # the tick's held (its cache, in a closed loop)
             compiled_held = self._compiled.held(context)
             discrete_state.get_mutable_vector(self._held_index).SetFromVector(
                 compiled_held.reshape(-1)

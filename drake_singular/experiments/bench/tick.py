@@ -45,14 +45,16 @@ def time_actuation(
 
     Each tick FixValue's the state and desired inputs of one logged sample (which
     invalidates the controller's tick cache), times ``actuation.Eval`` alone with
-    ``time.perf_counter``, then applies the controller's periodic discrete update (the
-    held Type 2 directions) as the simulator would. The sequence is replayed until
-    ``min_ticks`` ticks are timed. ``desired`` holds (X_WE, V_WE, A_WE) per state.
+    ``time.perf_counter``, then applies the controller's update of the held Type 2
+    directions (the forced twin of its periodic unrestricted update) as the simulator
+    would. The sequence is replayed until ``min_ticks`` ticks are timed. ``desired``
+    holds (X_WE, V_WE, A_WE) per state.
     """
     ctx = controller.CreateDefaultContext()
     ports = {name: controller.GetInputPort(name) for name in INPUT_NAMES}
     act = controller.GetOutputPort("actuation")
     has_update = ctx.num_discrete_state_groups() > 0
+    scratch = controller.CreateDefaultContext()  # its State receives the update
     Xs = [AbstractValue.Make(X) for X, _, _ in desired]
     out = []
     clock = time.perf_counter
@@ -66,7 +68,9 @@ def time_actuation(
             act.Eval(ctx)
             out.append(clock() - t0)
             if has_update:
-                ctx.SetDiscreteState(controller.EvalUniquePeriodicDiscreteUpdate(ctx))
+                scratch.SetDiscreteState(ctx.get_discrete_state())
+                controller.CalcForcedUnrestrictedUpdate(ctx, scratch.get_mutable_state())
+                ctx.SetDiscreteState(scratch.get_discrete_state())
             if len(out) >= min_ticks and i == len(states) - 1:
                 break
     return 1e6 * np.array(out)
