@@ -20,6 +20,7 @@ from drake_singular.laws.joint_space import (
     JointLimits,
     PostureTask,
     VelocityLimits,
+    guard_weights,
     kept_rows_map,
     limit_weights,
     measure_rate_scale,
@@ -74,6 +75,9 @@ def test_velocity_limits_and_posture_refuse_bad_values(puma_plant):
         VelocityLimits([1.0, float("nan")])
     with pytest.raises(ValueError, match="fraction must be in"):
         VelocityLimits([1.0], fraction=1.5)
+    for bad in (0.0, -40.0, float("nan")):
+        with pytest.raises(ValueError, match="VelocityLimits.kd"):
+            VelocityLimits([1.0], kd=bad)
     for name in ("kp", "kd", "max_speed"):
         with pytest.raises(ValueError, match=f"PostureTask.{name}"):
             PostureTask(**{name: -1.0})
@@ -126,6 +130,22 @@ def test_limit_weights_are_c1_and_saturate():
     slope = np.diff(w) / np.diff(d)
     assert np.max(np.abs(np.diff(slope))) < 0.2  # C¹: no jump in the slope (max 30/rad)
     assert np.max(np.abs(slope)) <= 1.5 / 0.05 + 1e-9  # smoothstep slope 1.5/width
+
+
+def test_guard_weights_are_c1_and_saturate():
+    vel = VelocityLimits([3.0])  # cap 0.9 · 3 = 2.7 rad/s, full at 2.85
+    v = np.linspace(2.5, 3.2, 3501)
+    w = np.array([guard_weights(np.array([x]), vel)[0] for x in v])
+    assert np.all(w[v <= 2.7] == 0.0) and np.all(w[v >= 2.85] == 1.0)
+    slope = np.diff(w) / np.diff(v)
+    assert np.max(np.abs(np.diff(slope))) < 0.2  # C¹
+    assert np.max(np.abs(slope)) <= 1.5 / 0.15 + 1e-9
+    # odd in v: the same weight at −v
+    assert np.array_equal(w, [guard_weights(np.array([-x]), vel)[0] for x in v])
+    # fraction 1: the guard starts at the limit and is full 5 % of it above
+    full = VelocityLimits([3.0], fraction=1.0)
+    assert guard_weights(np.array([3.0]), full)[0] == 0.0
+    assert guard_weights(np.array([3.15]), full)[0] == 1.0
 
 
 def test_kept_rows_map_fades_to_the_projector():
@@ -212,6 +232,47 @@ def test_limit_level_hands_over_without_a_step(iiwa):
     assert steps.max() < 2e-3
 
 
+def test_speed_guard_decelerates_a_fast_joint_at_the_top(iiwa):
+    """A joint above its speed cap gets q̈ᵢ = −k_d(q̇ᵢ − cap) at the top of the hierarchy,
+    whatever the task asks; the 6-D task below it is still realized (redundancy)."""
+    plant, frame = iiwa
+    vel = VelocityLimits.from_plant(plant)
+    q = np.array([0.3, 0.5, 0.2, -1.8, 0.1, 0.85, 0.2])
+    v = np.array([0.1, -0.2, 0.1, 0.05, 0.0, 0.1, 0.0])
+    cap = vel.fraction * vel.limits[6]
+    v[6] = -(cap + 0.6 * (vel.limits[6] - cap))  # weight 1, moving in −q7
+    r, terms = _law_tick(plant, frame, q, v, StrategyConfig(velocity_limits=vel))
+    vdot = np.linalg.solve(terms.A, r.tau - terms.g - terms.b)
+    want = -vel.kd * (v[6] + cap)  # rad/s²: > 0, slowing q7 back to −cap
+    assert want > 0 and vdot[6] == pytest.approx(want, rel=1e-8)
+    e_free = np.linalg.norm(terms.J @ vdot + terms.Jdotv - (-40.0 * terms.V_WE))
+    assert e_free < 1e-6
+    # below the cap the guard is off: the tick equals the one without velocity limits
+    v[6] = 0.9 * cap
+    on, _ = _law_tick(plant, frame, q, v, StrategyConfig(velocity_limits=vel))
+    off, _ = _law_tick(plant, frame, q, v, StrategyConfig())
+    assert np.array_equal(on.tau, off.tau)
+
+
+def test_speed_guard_bounds_a_fast_turn_about_the_wrists_lost_axis():
+    """Closed loop, the sweep's first fast turn about the wrist's lost axis (1.1 rad/s
+    from the exact lock): its catch-up drove q4 and q6 to 6.8 rad/s; with the guard
+    every joint stays within its 3 rad/s limit, and the position within 2 mm."""
+    from drake_singular.experiments.sweep.sampling import expand_cases
+    from drake_singular.experiments.sweep.spec import load_sweep_spec
+    from drake_singular.scenarios.run import run_scenario
+
+    spec = load_sweep_spec("puma_space")
+    case = next(
+        c
+        for c in expand_cases(spec, controllers=["singularity"])
+        if c.params["family"] == "wrist_about_fast" and c.params["posture"] == "up"
+    )
+    m = run_scenario(case.scenario).metrics
+    assert m["max_joint_speed_rad_s"] <= 3.0
+    assert m["max_orthogonal_error_m"] <= 2e-3 and m["max_position_error_m"] <= 2e-3
+
+
 def test_posture_level_does_not_disturb_the_task(iiwa):
     plant, frame = iiwa
     rng = np.random.default_rng(11)
@@ -288,7 +349,15 @@ def test_compiled_tick_hands_limit_and_speed_ticks_to_the_numpy_law(puma_plant):
         for V in (np.zeros(6), np.r_[0, 0, 0, 3.0, 0, 0]):  # 3 m/s: scaled to the limits
             a, b = pair.assert_equal(x, X, V, np.zeros(6), np.zeros((3, 3)))
             cases += 1
-    assert cases == 6
+    # a joint above its speed cap (the guard acts), away from every limit
+    q = np.array([0.0, 0.5, -1.0, 0.3, 0.6, 0.1])
+    puma_plant.SetPositions(ctx, q)
+    X = puma_plant.CalcRelativeTransform(ctx, puma_plant.world_frame(), frame)
+    for v4 in (2.0, 2.8, -2.95):
+        x = np.r_[q, 0.1, 0.0, 0.0, v4, 0.0, 0.0]
+        pair.assert_equal(x, X, np.zeros(6), np.zeros(6), np.zeros((3, 3)))
+        cases += 1
+    assert cases == 9
 
 
 def test_compiled_estimate_weights_equal_the_numpy_ones():

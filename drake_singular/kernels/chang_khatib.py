@@ -193,6 +193,6 @@ def puma_tick(x, X_d, V_d, A_d, held_in, A, b, g, J, Jdotv, X_WE, pc, idx, cfg, 
     finite = law(A, b, g, J, Jdotv, R, p, v, R_d, p_d, V_d, A_d, held, sf, grad, djac, t1, cfg,
                  postures, excluded, limits, out)  # fmt: skip
     code = FINITE if finite else 0
-    if joint_check(jc, q, J, Jdotv, V_d, A_d, out, n, k):
+    if joint_check(jc, q, v, J, Jdotv, V_d, A_d, out, n, k):
         code |= NEEDS_ORACLE
     return code

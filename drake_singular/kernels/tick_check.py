@@ -27,10 +27,10 @@ NEEDS_ORACLE = 2  # a joint-space level acts: the numpy law runs this tick
 
 
 @njit(cache=True, error_model="numpy")
-def joint_check(jc, q, J, Jdotv, V_d, A_d, out, n, k):
+def joint_check(jc, q, v, J, Jdotv, V_d, A_d, out, n, k):
     """Whether the tick in ``out`` needs the joint-space levels (``needs_oracle`` of
     laws.compiled: the Type 1 rate bound with a weight > 0, a joint in its limit
-    buffer, or a command to scale to the velocity limits)."""
+    buffer or above its speed cap, or a command to scale to the velocity limits)."""
     o_me = 3 * n + 6
     if jc[0] != 0.0:
         for i in range(k):
@@ -47,5 +47,5 @@ def joint_check(jc, q, J, Jdotv, V_d, A_d, out, n, k):
     dirs = out[o_me + 3 * k : o_me + 9 * k].reshape((k, 6))
     measures = out[o_me : o_me + k]
     return needs_joint_levels(
-        q, lo, hi, J, Jdotv, V_d, A_d, e, cat_gain, cat_max, kd, dirs, measures, eps, lf, jc[1]
+        q, v, lo, hi, J, Jdotv, V_d, A_d, e, cat_gain, cat_max, kd, dirs, measures, eps, lf, jc[1]
     )

@@ -41,6 +41,8 @@ from drake_singular.laws.joint_space import (
     PostureTask,
     VelocityLimits,
     estimate_weight,
+    guard_acceleration,
+    guard_weights,
     limit_task,
     limit_weights,
     measure_rate_scale,
@@ -434,13 +436,26 @@ def _blended_torques(
                     wS *= weights[i] if i in S else (1.0 - weights[i])
                 if wS < 1e-12:
                     continue
-                tasks = top + _subset_tasks(J, Jdotv, Fstar, sings, S, strategy_tasks, config)
-                # below a limit level the task may lose a direction: never the exact inverse
-                if top and tasks[len(top)].rcond == 0.0:
-                    tasks[len(top)] = Task(J, Fstar, Jdotv, rcond=1e-10)
+                tasks, n_rot = _subset_tasks(J, Jdotv, Fstar, sings, S, strategy_tasks, config)
+                if top:
+                    # Below a joint level the task may lose a direction: never the exact
+                    # inverse, and position before orientation, so what the held joints
+                    # cost the task is orientation first.
+                    tasks = top + _position_first(tasks[0], n_rot) + tasks[1:]
                 tasks.append(bottom)
                 tau += wS * prioritized_torques(A, b, tasks, Ainv=Ainv)
     return tau
+
+
+def _position_first(task: Task, n_rot: int) -> list[Task]:
+    """The task level as two: its translational rows above its ``n_rot`` rotational ones
+    (the first rows: rows of Eᵀ J never mix the blocks, ω first; singularities.frame),
+    both pseudo-inverted."""
+    levels = []
+    for rows in (slice(n_rot, None), slice(0, n_rot)):
+        if task.J[rows].shape[0]:
+            levels.append(Task(task.J[rows], task.xdd[rows], task.Jdotv[rows], rcond=1e-10))
+    return levels
 
 
 def _subset_tasks(
@@ -451,12 +466,14 @@ def _subset_tasks(
     S: tuple[int, ...],
     strategy_tasks: dict[int, list[Task]],
     config: StrategyConfig,
-) -> list[Task]:
+) -> tuple[list[Task], int]:
     """The levels of subset S below the joint limits: the task without the rows of S (and
-    the uncontrolled rows), then each singularity's strategy, Type 1 first."""
+    the uncontrolled rows), then each singularity's strategy, Type 1 first; and the
+    number of rotational rows of the first level (its first rows)."""
     order = sorted(S, key=lambda i: (sings[i].type, i))
     if not S and not config.excluded_rows:  # the singular frame is the identity
         tasks = [Task(J, Fstar, Jdotv, rcond=0.0)]
+        n_rot = 3
     else:
         rows = config.excluded_rows
         U, E = singular_frame(
@@ -464,9 +481,10 @@ def _subset_tasks(
             [ROTATIONAL if r < 3 else TRANSLATIONAL for r in rows] + [sings[i].kind for i in order],
         )
         tasks = [Task(E.T @ J, E.T @ Fstar, E.T @ Jdotv, rcond=1e-10)]
+        n_rot = int(np.count_nonzero(np.any(E[:3] != 0.0, axis=0)))
     for i in order:
         tasks.extend(strategy_tasks[i])
-    return tasks
+    return tasks, n_rot
 
 
 class JointLevels:
@@ -481,14 +499,27 @@ class JointLevels:
         q_nominal: np.ndarray | None,
     ):
         n = v.shape[0]
-        lim = config.joint_limits
-        self.limit_joints: list[int] = []
-        self.limit_weights = np.zeros(n)
+        lim, vel = config.joint_limits, config.velocity_limits
+        # Each joint's top-level task: its position limit's and its speed guard's, weighed
+        # by their weights (continuous where both act), at the larger of the two weights.
+        wp, wg = np.zeros(n), np.zeros(n)
+        self.limit_targets = np.zeros(n)
         if lim is not None:
             assert q is not None, "joint limits need the positions (OpSpaceTerms.q)"
-            self.limit_weights = limit_weights(q, lim)
-            self.limit_joints = [i for i in range(n) if self.limit_weights[i] > 0.0]
-        self._q, self._v, self._limits = q, v, lim
+            wp = limit_weights(q, lim)
+        if vel is not None:
+            wg = guard_weights(v, vel)
+        self.limit_weights = np.maximum(wp, wg)
+        self.limit_joints = [i for i in range(n) if self.limit_weights[i] > 0.0]
+        for i in self.limit_joints:
+            target = 0.0
+            if wp[i] > 0.0:
+                assert q is not None and lim is not None
+                target += wp[i] * float(limit_task(q, v, [i], lim)[1][0])
+            if wg[i] > 0.0:
+                assert vel is not None
+                target += wg[i] * guard_acceleration(v, i, vel)
+            self.limit_targets[i] = target / (wp[i] + wg[i])
         if config.posture is not None and q_nominal is not None:
             assert q is not None, "the posture level needs the positions (OpSpaceTerms.q)"
             xdd = posture_acceleration(q, v, q_nominal, config.posture)
@@ -497,8 +528,9 @@ class JointLevels:
         self.bottom = Task(np.eye(n), xdd, np.zeros(n), rcond=1e-9)
 
     def limit_subsets(self) -> list[tuple[list[Task], float]]:
-        """(top levels, weight) of each subset L of the joints in a buffer: the limit task
-        of L (none for the empty subset) and Π_{i∈L} wᵢ Π_{j∉L} (1 − wⱼ)."""
+        """(top levels, weight) of each subset L of the joints in a limit buffer or above
+        their speed cap: their joint task (none for the empty subset) and
+        Π_{i∈L} wᵢ Π_{j∉L} (1 − wⱼ)."""
         joints, w = self.limit_joints, self.limit_weights
         if not joints:
             return [([], 1.0)]
@@ -513,8 +545,10 @@ class JointLevels:
                 if not L:
                     out.append(([], wL))
                     continue
-                assert self._q is not None and self._limits is not None
-                JL, xdd = limit_task(self._q, self._v, L, self._limits)
+                JL = np.zeros((len(L), self.limit_targets.shape[0]))
+                for row, i in enumerate(L):
+                    JL[row, i] = 1.0
+                xdd = self.limit_targets[list(L)]
                 out.append(([Task(JL, xdd, np.zeros(len(L)), rcond=0.0)], wL))
         return out
 

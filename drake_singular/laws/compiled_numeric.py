@@ -193,7 +193,9 @@ class CompiledNumericLaw(CompiledChangKhatibLaw):
         buf.fault = False
         buf.sides_valid = not buf.fallback
 
-    def needs_oracle(self, buf: Any, q: Any, J: Any, Jdotv: Any, V_d: Any, A_d: Any) -> bool:
+    def needs_oracle(
+        self, buf: Any, q: Any, v: Any, J: Any, Jdotv: Any, V_d: Any, A_d: Any
+    ) -> bool:
         """Whether this tick needs the numpy model and law (module docstring)."""
         if buf.fallback:
             return True
@@ -202,7 +204,7 @@ class CompiledNumericLaw(CompiledChangKhatibLaw):
         self.check_meas[ne:] = buf.measures
         return bool(
             _needs_joint_levels(
-                q, self.lo_edge, self.hi_edge, J, Jdotv, V_d, A_d, buf.task_error,
+                q, v, self.lo_edge, self.hi_edge, J, Jdotv, V_d, A_d, buf.task_error,
                 self.cat_gain, self.cat_max, self.kd_rows, self.check_dirs, self.check_meas,
                 self.check_eps, self.limit_fraction, self.speed_damping,
             )

@@ -14,10 +14,13 @@ A⁻¹JᵀΛ), from the top:
 3. **Nominal posture** (:class:`PostureTask`): ``q̈ = k_d(sat(k_p/k_d (q_nom − q)) − q̇)`` in
    what the levels above leave (joint damping when it is off).
 
-**Joint velocity limits** (:class:`VelocityLimits`) are not a level: the commanded task
-motion (feedforward twist, acceleration and the error's catch-up speed) is scaled by one
-factor so that the joint rates it implies stay below ``fraction`` of every limit
-(:func:`speed_scale`), which keeps the task's direction (no joint is clipped alone).
+**Joint velocity limits** (:class:`VelocityLimits`): the commanded task motion (feedforward
+twist, acceleration and the error's catch-up speed) is scaled by one factor so that the joint
+rates it implies stay below ``fraction`` of every limit (:func:`speed_scale`), which keeps the
+task's direction (no joint is clipped alone). What the command does not show (the strategies'
+internal motions and catch-ups) is bounded by the speed guard: a joint faster than
+``fraction`` of its limit gets a joint task at the top, with the position limits
+(:func:`guard_weights`, :func:`guard_acceleration`).
 """
 
 from __future__ import annotations
@@ -40,6 +43,8 @@ __all__ = [
     "JointLimits",
     "PostureTask",
     "VelocityLimits",
+    "guard_acceleration",
+    "guard_weights",
     "limit_task",
     "kept_rows_map",
     "limit_weights",
@@ -145,18 +150,23 @@ class VelocityLimits:
         damping: λ (m or rad) of the damped least-squares estimate of the joint rates a
             command implies, ``q̇ = J_rᵀ(J_r J_rᵀ + λ²I)⁻¹ v_r``: bounds the estimate where
             the kept rows are nearly singular.
+        kd: gain (1/s) of the speed guard (:func:`guard_weights`), the top-level joint
+            task ``q̈ᵢ = −k_d (q̇ᵢ − sign(q̇ᵢ)·fraction·limitᵢ)`` of a joint moving faster
+            than ``fraction`` of its limit, whatever asked for it (the strategies'
+            internal motions and catch-ups are not in the command the scaling sees).
     """
 
     limits: Any
     fraction: float = 0.9
     damping: float = 1e-3
+    kd: float = 40.0
 
     def __post_init__(self) -> None:
         lim = _vector("VelocityLimits", "limits", self.limits)
         if not np.all(lim > 0):
             raise ConfigurationError(f"VelocityLimits.limits must be > 0 (rad/s), got {lim}")
         object.__setattr__(self, "limits", lim)
-        for name in ("fraction", "damping"):
+        for name in ("fraction", "damping", "kd"):
             value = _positive("VelocityLimits", name, getattr(self, name))
             object.__setattr__(self, name, value)
         if self.fraction > 1.0:
@@ -206,6 +216,27 @@ def limit_weights(q: np.ndarray, limits: JointLimits) -> np.ndarray:
         if d[i] < limits.buffer:
             w[i] = blend_weight(max(float(d[i]), 0.0), limits.buffer, LIMIT_BLEND)
     return w
+
+
+def guard_weights(v: np.ndarray, limits: VelocityLimits) -> np.ndarray:
+    """Weight (0…1) of each joint's speed guard: 0 up to the cap ``fraction·limit``, 1 from
+    halfway between the cap and the limit on (from 5 % of the limit above the cap where
+    ``fraction`` is 1), C¹ between (the singularities' smoothstep)."""
+    cap = limits.fraction * limits.limits
+    w = np.zeros(v.shape[0])
+    for i in range(v.shape[0]):
+        over = abs(float(v[i])) - float(cap[i])
+        if over > 0.0:
+            band = 0.5 * max(float(limits.limits[i] - cap[i]), 0.1 * float(limits.limits[i]))
+            x = min(over / band, 1.0)
+            w[i] = x * x * (3.0 - 2.0 * x)
+    return w
+
+
+def guard_acceleration(v: np.ndarray, i: int, limits: VelocityLimits) -> float:
+    """q̈ᵢ (rad/s²) of joint i's speed guard: back to the cap at rate ``kd``."""
+    cap = float(limits.fraction * limits.limits[i])
+    return -limits.kd * (float(v[i]) - math.copysign(cap, float(v[i])))
 
 
 def limit_task(
