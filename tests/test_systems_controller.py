@@ -222,6 +222,48 @@ def test_composed_into_a_users_diagram():
     assert np.max(np.linalg.norm(e[:3], axis=0)) < 5e-3  # rad
 
 
+@pytest.mark.parametrize("stepping", ["sampled", "discrete_update", "continuous"])
+def test_crossing_the_wrist_lock_in_a_users_diagram_of_each_plant_kind(stepping):
+    """The held-direction update (an unrestricted update) under every way a user's
+    MultibodyPlant steps: discrete with sampled output ports (Drake's default; its step is
+    an unrestricted update too), discrete by a plain discrete update, and continuous. The
+    line through the wrist lock (held directions in use) is tracked to the scenario's
+    criteria under each, and the direction is held: the port shows it nonzero."""
+    from pydrake.multibody.plant import AddMultibodyPlant, MultibodyPlantConfig
+
+    from drake_singular.scenarios import load_scenario
+    from drake_singular.scenarios.closed_loop import build_closed_loop
+
+    loop = build_closed_loop(load_scenario("line_through_wrist"))
+    builder = DiagramBuilder()
+    if stepping == "continuous":
+        plant = builder.AddSystem(MultibodyPlant(0.0))
+    else:
+        config = MultibodyPlantConfig(
+            time_step=1e-3, use_sampled_output_ports=stepping == "sampled"
+        )
+        plant, _ = AddMultibodyPlant(config, builder)
+    ds.add_puma560(plant)
+    plant.Finalize()
+    ctrl, _ = add_singularity_controller(
+        builder, plant, loop.control_plant, loop.frame, loop.trajectory
+    )
+    err_log = LogVectorOutput(ctrl.GetOutputPort("task_error"), builder, 0.0)
+    dir_log = LogVectorOutput(ctrl.GetOutputPort("singular_directions"), builder, 0.0)
+    diagram = builder.Build()
+    sim = Simulator(diagram)
+    root = sim.get_mutable_context()
+    plant.SetPositions(plant.GetMyMutableContextFromRoot(root), loop.q0)
+    sim.AdvanceTo(loop.trajectory.end_time() + 0.2)
+    e = err_log.FindLog(root).data()
+    assert np.max(np.linalg.norm(e[3:], axis=0)) < 2e-3  # m
+    assert np.max(np.linalg.norm(e[:3], axis=0)) < 10e-3  # rad
+    assert np.linalg.norm(e[3:, -1]) < 1e-3
+    held = ctrl.GetMyContextFromRoot(root).get_discrete_state(0).get_value()
+    assert np.linalg.norm(held) > 0.5  # a Type 2 direction was held
+    assert np.all(np.isfinite(dir_log.FindLog(root).data()))
+
+
 def test_bad_construction_arguments(puma_plant):
     unfinalized = MultibodyPlant(0.0)
     ds.add_puma560(unfinalized)
