@@ -28,6 +28,7 @@ from drake_singular.kernels.coupled import NUM_SF_COLS, SF_COUP, SF_HASCOUP, SF_
 from drake_singular.kernels.numeric import numeric_analysis
 from drake_singular.laws.chang_khatib import ChangKhatibLaw
 from drake_singular.laws.compiled_numeric import CompiledNumericLaw, numeric_constants
+from drake_singular.laws.joint_space import VelocityLimits
 from drake_singular.robots import get_robot
 from drake_singular.singularities.numeric import GenericSingularities
 from drake_singular.systems.arguments import controller_setup
@@ -263,6 +264,24 @@ def test_exact_translational_lock_falls_back(arms, pairs):
     before = pair.oracle_ticks
     rng = np.random.default_rng(0)
     pair.assert_equal(*random_case(pair, arm.plant, arm.frame, q, rng))
+    assert pair.oracle_ticks == before + 1
+
+
+@pytest.mark.parametrize("name", ("iiwa14", "ur5e"))
+def test_a_joint_past_its_speed_cap_hands_the_tick_to_the_numpy_law(pairs, arms, name):
+    """The speed guard (a joint faster than 90 % of its velocity limit) is a joint-space
+    level the kernels do not compute: the compiled numeric tick hands such a tick to the
+    numpy law, so both give the guarded torque."""
+    arm, pair = arms[name], pairs[name]
+    rng = np.random.default_rng(7)
+    q, _ = arm.snapped(rng)
+    x, X_d, V_d, A_d, held, sides, q_nom = random_case(pair, arm.plant, arm.frame, q, rng)
+    n = arm.plant.num_velocities()
+    limits = VelocityLimits.from_plant(arm.plant).limits
+    v = np.zeros(n)
+    v[1] = 0.95 * limits[1]  # joint 2 past its cap (0.9 of the limit)
+    before = pair.oracle_ticks
+    pair.assert_equal(np.r_[q, v], X_d, V_d, A_d, held, sides, q_nom)
     assert pair.oracle_ticks == before + 1
 
 
