@@ -268,21 +268,26 @@ def test_exact_translational_lock_falls_back(arms, pairs):
 
 
 @pytest.mark.parametrize("name", ("iiwa14", "ur5e"))
-def test_a_joint_past_its_speed_cap_hands_the_tick_to_the_numpy_law(pairs, arms, name):
+def test_a_joint_past_its_speed_cap_hands_the_tick_to_the_numpy_law(arms, name):
     """The speed guard (a joint faster than 90 % of its velocity limit) is a joint-space
-    level the kernels do not compute: the compiled numeric tick hands such a tick to the
-    numpy law, so both give the guarded torque."""
-    arm, pair = arms[name], pairs[name]
+    level the kernels do not compute. It is off by default with the numeric model (see
+    BUILD_NOTES, "The speed guard"); asked for, the compiled numeric tick hands such a tick
+    to the numpy law, so both give the guarded torque; off, both give the same unguarded
+    one."""
+    arm = arms[name]
+    assert not SingularityController(arm.plant, arm.frame).law().config.velocity_limits.guard
     rng = np.random.default_rng(7)
-    q, _ = arm.snapped(rng)
-    x, X_d, V_d, A_d, held, sides, q_nom = random_case(pair, arm.plant, arm.frame, q, rng)
     n = arm.plant.num_velocities()
+    q = np.full(n, 0.4)  # away from every lock: the guard is the only reason to hand over
     limits = VelocityLimits.from_plant(arm.plant).limits
     v = np.zeros(n)
     v[1] = 0.95 * limits[1]  # joint 2 past its cap (0.9 of the limit)
-    before = pair.oracle_ticks
-    pair.assert_equal(np.r_[q, v], X_d, V_d, A_d, held, sides, q_nom)
-    assert pair.oracle_ticks == before + 1
+    for guard in (True, False):
+        vel = VelocityLimits.from_plant(arm.plant, guard=guard)
+        pair = NumericPair.for_arm(arm.plant, arm.frame, arm.rows, velocity_limits=vel)
+        case = random_case(pair, arm.plant, arm.frame, q, rng)
+        pair.assert_equal(np.r_[q, v], *case[1:])
+        assert pair.oracle_ticks == (1 if guard else 0)
 
 
 # ------------------------------------------------------------------ the tick

@@ -78,6 +78,8 @@ def test_velocity_limits_and_posture_refuse_bad_values(puma_plant):
     for bad in (0.0, -40.0, float("nan")):
         with pytest.raises(ValueError, match="VelocityLimits.kd"):
             VelocityLimits([1.0], kd=bad)
+    with pytest.raises(ValueError, match="VelocityLimits.guard must be True or False, got 1"):
+        VelocityLimits([1.0], guard=1)
     for name in ("kp", "kd", "max_speed"):
         with pytest.raises(ValueError, match=f"PostureTask.{name}"):
             PostureTask(**{name: -1.0})

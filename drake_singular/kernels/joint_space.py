@@ -65,10 +65,10 @@ def estimate_weights(measures, eps, out):
 
 @njit(cache=True, error_model="numpy")
 def needs_joint_levels(q, v, lo_edge, hi_edge, J, Jdotv, V_d, A_d, e, cat_gain, cat_max, kd,
-                       dirs, measures, eps, limit_fraction, damping):  # fmt: skip
+                       dirs, measures, eps, limit_fraction, damping, guard):  # fmt: skip
     """True if a joint is inside its limit buffer (q < lo_edge or q > hi_edge; ±inf edges
-    where off), moves faster than its cap ``limit_fraction`` (the speed guard acts), or the
-    command a time constant ahead, V_d + sat(cat_gain·e) + (A_d − J̇v)/kd (the
+    where off), moves faster than its cap ``limit_fraction`` with ``guard`` (the speed guard
+    acts), or the command a time constant ahead, V_d + sat(cat_gain·e) + (A_d − J̇v)/kd (the
     catch-up saturated per block at cat_max = (angular, linear)), implies joint rates
     beyond ``limit_fraction`` (an empty ``limit_fraction``: no velocity limits), the
     directions of the singularities of ``measures`` (with their ``eps``) left out of the
@@ -78,9 +78,10 @@ def needs_joint_levels(q, v, lo_edge, hi_edge, J, Jdotv, V_d, A_d, e, cat_gain, 
             return True
     if limit_fraction.shape[0] == 0:
         return False
-    for i in range(v.shape[0]):
-        if abs(v[i]) > limit_fraction[i]:
-            return True
+    if guard:
+        for i in range(v.shape[0]):
+            if abs(v[i]) > limit_fraction[i]:
+                return True
     V = np.empty(6)
     for b in range(2):
         c = cat_gain[3 * b : 3 * b + 3] * e[3 * b : 3 * b + 3]

@@ -507,7 +507,7 @@ class JointLevels:
         if lim is not None:
             assert q is not None, "joint limits need the positions (OpSpaceTerms.q)"
             wp = limit_weights(q, lim)
-        if vel is not None:
+        if vel is not None and vel.guard:
             wg = guard_weights(v, vel)
         self.limit_weights = np.maximum(wp, wg)
         self.limit_joints = [i for i in range(n) if self.limit_weights[i] > 0.0]

@@ -98,6 +98,7 @@ class CompiledChangKhatibLaw(ChangKhatibLaw):
             np.zeros(0) if vel is None else np.array(vel.fraction * vel.limits, dtype=float)
         )
         self.speed_damping = 0.0 if vel is None else float(vel.damping)
+        self.guard = vel is not None and vel.guard
         self.eps = np.array(self.pc[L.PC_EPS : L.PC_EPS + self.k])
         # the Type 1 rate bound of the numpy law binds only if the velocity limits are
         # below max_measure_rate (never with the PUMA's default 3 rad/s)
@@ -106,7 +107,7 @@ class CompiledChangKhatibLaw(ChangKhatibLaw):
         )
         self.jc = pack_joint_check(
             self.rate_binds, self.speed_damping, self.lo_edge, self.hi_edge, self.cat_gain,
-            self.cat_max, self.kd_rows, self.eps, self.limit_fraction,
+            self.cat_max, self.kd_rows, self.eps, self.limit_fraction, self.guard,
         )  # fmt: skip
 
     @classmethod

@@ -206,7 +206,7 @@ class CompiledNumericLaw(CompiledChangKhatibLaw):
             _needs_joint_levels(
                 q, v, self.lo_edge, self.hi_edge, J, Jdotv, V_d, A_d, buf.task_error,
                 self.cat_gain, self.cat_max, self.kd_rows, self.check_dirs, self.check_meas,
-                self.check_eps, self.limit_fraction, self.speed_damping,
+                self.check_eps, self.limit_fraction, self.speed_damping, self.guard,
             )
         )  # fmt: skip
 

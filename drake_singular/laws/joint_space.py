@@ -154,12 +154,14 @@ class VelocityLimits:
             task ``q̈ᵢ = −k_d (q̇ᵢ − sign(q̇ᵢ)·fraction·limitᵢ)`` of a joint moving faster
             than ``fraction`` of its limit, whatever asked for it (the strategies'
             internal motions and catch-ups are not in the command the scaling sees).
+        guard: whether the speed guard acts (the scaling always does).
     """
 
     limits: Any
     fraction: float = 0.9
     damping: float = 1e-3
     kd: float = 40.0
+    guard: bool = True
 
     def __post_init__(self) -> None:
         lim = _vector("VelocityLimits", "limits", self.limits)
@@ -172,6 +174,10 @@ class VelocityLimits:
         if self.fraction > 1.0:
             raise ConfigurationError(
                 f"VelocityLimits.fraction must be in (0, 1], got {self.fraction!r}"
+            )
+        if not isinstance(self.guard, bool):
+            raise ConfigurationError(
+                f"VelocityLimits.guard must be True or False, got {self.guard!r}"
             )
 
     @classmethod

@@ -179,14 +179,17 @@ def resolve_joint_limits(joint_limits: object, plant: MultibodyPlant) -> JointLi
 
 
 def resolve_velocity_limits(
-    velocity_limits: object, plant: MultibodyPlant
+    velocity_limits: object, plant: MultibodyPlant, model: object = None
 ) -> VelocityLimits | None:
-    """``"plant"``: the plant's velocity limits (3 rad/s where it declares none); a
-    VelocityLimits of n_v values; None or False: off."""
+    """``"plant"``: the plant's velocity limits (3 rad/s where it declares none), their
+    speed guard on except with the numeric singularity model (see BUILD_NOTES, "The speed
+    guard"); a VelocityLimits of n_v values; None or False: off."""
     if velocity_limits is None or velocity_limits is False:
         return None
     if isinstance(velocity_limits, str) and velocity_limits == PLANT:
-        return VelocityLimits.from_plant(plant)
+        from drake_singular.singularities.numeric import GenericSingularities
+
+        return VelocityLimits.from_plant(plant, guard=not isinstance(model, GenericSingularities))
     if not isinstance(velocity_limits, VelocityLimits):
         raise ConfigurationError(
             f"velocity_limits must be 'plant', None or a VelocityLimits, got {velocity_limits!r}"
@@ -301,6 +304,6 @@ def controller_setup(
         task_rows=rows,
         effort_limits=check_effort_limits(effort_limits, plant),
         joint_limits=resolve_joint_limits(joint_limits, plant),
-        velocity_limits=resolve_velocity_limits(velocity_limits, plant),
+        velocity_limits=resolve_velocity_limits(velocity_limits, plant, model),
         posture=resolve_posture(posture, plant, rows),
     )
