@@ -134,6 +134,14 @@ def test_extreme_inputs_give_finite_torques_within_limits(
     assert np.all(np.isfinite(r.held)) and np.all(np.isfinite(r.directions))
 
 
+def _count_calls(monkeypatch, cls, name):
+    """A list that grows by one at each call of ``cls.name`` (patched for the test)."""
+    calls: list = []
+    original = getattr(cls, name)
+    monkeypatch.setattr(cls, name, lambda self, *a: (calls.append(1), original(self, *a))[1])
+    return calls
+
+
 def test_the_plant_terms_are_evaluated_once_per_step(monkeypatch):
     """Closed loop: the plant terms (the tick's only Drake calls) are evaluated once per
     control step."""
@@ -141,13 +149,7 @@ def test_the_plant_terms_are_evaluated_once_per_step(monkeypatch):
     from drake_singular.scenarios.closed_loop import build_closed_loop
     from drake_singular.systems import compiled_tick
 
-    calls = []
-    original = compiled_tick.CompiledTick._calc_terms
-    monkeypatch.setattr(
-        compiled_tick.CompiledTick,
-        "_calc_terms",
-        lambda self, *a: (calls.append(1), original(self, *a))[1],
-    )
+    calls = _count_calls(monkeypatch, compiled_tick.CompiledTick, "_calc_terms")
     sc = load_scenario("elbow_wrist_exit")
     loop = build_closed_loop(sc)
     assert isinstance(loop.controller.law(), CompiledChangKhatibLaw)
@@ -201,13 +203,7 @@ def test_the_held_update_reads_the_tick_of_the_step_in_a_closed_loop(monkeypatch
     from drake_singular.scenarios.closed_loop import build_closed_loop
     from drake_singular.systems import compiled_tick
 
-    calls = []
-    original = compiled_tick.CompiledTick._calc
-    monkeypatch.setattr(
-        compiled_tick.CompiledTick,
-        "_calc",
-        lambda self, *a: (calls.append(1), original(self, *a))[1],
-    )
+    calls = _count_calls(monkeypatch, compiled_tick.CompiledTick, "_calc")
     sc = load_scenario("line_through_wrist")
     loop = build_closed_loop(sc)
     c = loop.controller

@@ -39,6 +39,7 @@ from drake_singular.kernels.layout import (
     SF_TURN,
     SF_TYPE,
 )
+from drake_singular.kernels.linalg import matvec
 from drake_singular.kernels.svd import eigvalsh, gram, svd_full, svd_thin, svd_values
 
 __all__ = ["NF_SIZE", "NUM_SF_COLS", "jacobian_derivatives", "numeric_analysis"]
@@ -135,13 +136,7 @@ def _mv(A, x):
     """A @ x (2-D @ 1-D) as numpy: ddot for one row (kernels.linalg.matvec), else gemv."""
     if A.shape[1] == 0:
         return np.zeros(A.shape[0])
-    Ac = np.ascontiguousarray(A)
-    xc = np.ascontiguousarray(x)
-    if A.shape[0] == 1:
-        out = np.empty(1)
-        out[0] = np.dot(Ac[0], xc)
-        return out
-    return Ac @ xc
+    return matvec(np.ascontiguousarray(A), np.ascontiguousarray(x))
 
 
 @njit(cache=True, error_model="numpy")

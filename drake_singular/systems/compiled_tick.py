@@ -173,10 +173,6 @@ class CompiledTick:
                 spec.name, size, calcs[spec.name], prerequisites_of_calc=deps
             )
 
-    def held(self, context: Any) -> np.ndarray:
-        """The held directions (k×3) of the tick at ``context``, for the held update."""
-        return self.buffers(context).held
-
     def _numeric_tick(
         self, buf: Any, x: Any, M: Any, V_d: Any, A_d: Any, held: Any, terms: tuple, extra: dict
     ) -> bool:

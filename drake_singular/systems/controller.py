@@ -411,12 +411,9 @@ class SingularityController(LeafSystem):
         if not self._law.uses_held:
             return  # the law holds no direction: the held state stays zero, unused
         if self._compiled is not None:  # the tick's held (its cache, in a closed loop)
-            compiled_held = self._compiled.held(context)
-            discrete_state.get_mutable_vector(self._held_index).SetFromVector(
-                compiled_held.reshape(-1)
-            )
+            buf = self._compiled.buffers(context)
+            discrete_state.get_mutable_vector(self._held_index).SetFromVector(buf.held.reshape(-1))
             if self._sides_index is not None:  # the numeric law's remembered sides
-                buf = self._compiled.buffers(context)
                 if buf.sides_valid:
                     discrete_state.get_mutable_vector(self._sides_index).SetFromVector(
                         buf.sides.reshape(-1)
