@@ -98,3 +98,38 @@ def test_exact_locks_give_finite_torques_clipped_to_the_limits(puma, configs, na
     assert set(np.flatnonzero(r.active)) >= {
         [s for s in ("elbow", "overhead", "wrist")].index(x) for x in configs[name][1]
     }
+
+
+def _held_after_one_tick(puma, q, v):
+    """The wrist's held direction after one tick holding the current pose (V_d = 0), the
+    held one being the current c; and c."""
+    ctx = puma.context(q, v)
+    terms = eval_opspace_terms(puma.plant, ctx, puma.frame)
+    sings = puma.model.analyze(puma.plant, ctx, v)
+    i = [s.name for s in sings].index("wrist")
+    held = np.array([s.axis if s.type == 2 else np.zeros(3) for s in sings])
+    config = StrategyConfig(dt=1e-3)
+    zero = np.zeros(6)
+    r = singularity_torques(
+        terms, v, sings, terms.X_WE, zero, zero, held, config, puma.model.type1_targets, NO_LIMITS
+    )
+    assert r.weights[i] == 1.0 and r.finite
+    return r.held[i], sings[i].axis, terms.J
+
+
+def test_the_arms_rotation_of_the_hand_turns_the_wrists_lost_direction(puma):
+    """At the wrist lock with nothing commanded, the arm joints' rotation of the hand
+    (which has a part along the lost direction c the wrist cannot take back) turns c
+    towards the plane ⟂ it, by max_turn_rate·dt a tick; the wrist's own rates do not."""
+    q = np.array([0.3, -0.4, 0.5, 0.7, 0.0, -0.2])  # q5 = 0, elbow and overhead far
+    step = ControllerGains().max_turn_rate * 1e-3  # rad per tick
+    arm = np.array([0.4, -0.3, 0.5, 0.0, 0.0, 0.0])  # rad/s
+    held, c, J = _held_after_one_tick(puma, q, arm)
+    w = J[:3] @ arm
+    w /= np.linalg.norm(w)
+    assert abs(c @ w) > 0.2  # the arm rotates the hand along c
+    assert np.arccos(min(held @ c, 1.0)) == pytest.approx(step, rel=1e-9)
+    assert abs(held @ w) < abs(c @ w) - 0.3 * step  # turned away from the rotation
+    wrist = np.array([0.0, 0.0, 0.0, 0.8, -0.5, 0.6])
+    held, c, _ = _held_after_one_tick(puma, q, wrist)
+    np.testing.assert_array_equal(held, c)  # held: nothing to take back along c

@@ -201,3 +201,65 @@ def test_only_a_mapped_target_approaching_the_lock_is_time_faded():
     c = signed_type1_target(_elbow_like(0.008), leave, gains, {}, mapped=False)
     d = signed_type1_target(_elbow_like(0.008), leave, gains, {}, mapped=True)
     assert c == d  # leaving: not faded (it tripled exact-start exits' tracking error)
+
+
+# -------------------------------------------------------------------- induced_rotation
+EPS_WRIST = 0.1  # the PUMA wrist's ε (its measure is sin q5)
+
+
+def test_induced_rotation_counts_the_joints_that_rotate_the_hand_along_c():
+    """Σ wⱼ ẑⱼ q̇ⱼ: a joint whose axis leans out of the plane ⟂ c by no more than the
+    measure adds nothing, one leaning ε further its whole rotation, a zero column (a
+    prismatic joint) nothing; wⱼ is C¹ in the lean."""
+    from drake_singular.laws.targets import induced_rotation
+
+    lean = 0.07  # |measure|: the wrist's own axes lean out so far
+    c = np.array([0.0, 0.0, 1.0])
+    perp = np.array([0.6, 0.8, 0.0])  # ⟂ c
+    own = np.array([math.sqrt(1 - lean**2), 0.0, lean])  # the wrist's own, |cos| = lean
+    tilted = np.array([0.0, math.sqrt(1 - 0.3**2), 0.3])  # |cos| = 0.3 ≥ lean + ε
+    J_w = np.column_stack([perp, own, 2.0 * tilted, np.zeros(3)])  # norms 1, 1, 2, 0
+    v = np.array([1.5, 2.5, -0.7, 4.0])  # rad/s (m/s for the prismatic fourth)
+    got = induced_rotation(c, J_w, v, lean, EPS_WRIST)
+    np.testing.assert_allclose(got, -0.7 * 2.0 * tilted, rtol=0, atol=1e-15)
+    rest = induced_rotation(c, J_w[:, [0, 1, 3]], v[[0, 1, 3]], lean, EPS_WRIST)
+    assert np.linalg.norm(rest) < 1e-15
+
+    def weight(cos):  # the share of a unit axis at |c·ẑ| = cos
+        axis = np.array([math.sqrt(1 - cos**2), 0.0, cos])
+        return induced_rotation(c, axis.reshape(3, 1), np.ones(1), lean, EPS_WRIST)[2] / cos
+
+    h = 1e-7
+    for edge, value in ((lean, 0.0), (lean + EPS_WRIST, 1.0)):
+        for side in (-1.0, 1.0):  # continuous, and flat at both ends (O(h²) away)
+            assert abs(weight(edge + side * h) - value) <= 3.0 * (h / EPS_WRIST) ** 2 + 1e-12
+    assert weight(lean + 0.5 * EPS_WRIST) == pytest.approx(0.5, abs=1e-12)
+
+
+def test_near_the_wrist_lock_the_induced_rotation_is_the_arms(puma):
+    """PUMA with |q5| < ε: the wrist's axes lean out of the plane ⟂ its lost direction c
+    by |sin q5|, its measure, so its own rates induce nothing; the arm's induce the hand
+    rotation they give (the part along c the wrist cannot take back without turning c)."""
+    from drake_singular.laws.targets import induced_rotation
+    from drake_singular.opspace import eval_opspace_terms
+
+    rng = np.random.default_rng(3)
+    full = 0
+    for q5 in (0.0, 0.05, -0.09):
+        for _ in range(6):
+            q = rng.uniform(-1.0, 1.0, 6)
+            q[4] = q5
+            ctx = puma.context(q, np.zeros(6))
+            J = eval_opspace_terms(puma.plant, ctx, puma.frame).J
+            wrist = {s.name: s for s in puma.model.analyze(puma.plant, ctx, np.zeros(6))}["wrist"]
+            c, lean, eps = wrist.axis, abs(wrist.measure), wrist.epsilon
+            assert lean == pytest.approx(abs(math.sin(q5)), abs=1e-12)
+            assert np.max(np.abs(c @ J[:3, 3:])) <= lean + 1e-12
+            wrist_only = np.r_[np.zeros(3), rng.standard_normal(3)]
+            assert np.linalg.norm(induced_rotation(c, J[:3], wrist_only, lean, eps)) < 1e-9
+            v = np.r_[rng.standard_normal(3), np.zeros(3)]
+            if np.min(np.abs(c @ J[:3, :3])) >= lean + eps:  # every arm axis counts fully
+                got = induced_rotation(c, J[:3], v, lean, eps)
+                np.testing.assert_allclose(got, J[:3] @ v, rtol=0, atol=1e-12)
+                full += 1
+    assert full >= 4

@@ -89,6 +89,7 @@ def law(
         djac,
         t1,
         weights,
+        J,
         v,
         V,
         V_d,

@@ -20,7 +20,16 @@ import math
 import numpy as np
 from numba import njit
 
-from drake_singular.kernels.layout import CFG_SIZE, SF_BIAS, SF_COLS, SF_DIR, SF_KIND, SF_MEAS
+from drake_singular.kernels.layout import (
+    CFG_SIZE,
+    SF_BIAS,
+    SF_COLS,
+    SF_DIR,
+    SF_EPS,
+    SF_KIND,
+    SF_MEAS,
+)
+from drake_singular.kernels.targets import induced_rotation
 
 SF_HASCOUP = SF_COLS  # 1 if SF_COUP holds a coupling
 SF_COUP = SF_COLS + 1  # 3 columns: coupling k (W, 1/m for a rotational direction)
@@ -58,6 +67,17 @@ def type2_demand(sf, i, V_d, o):
         c = sf[i, SF_DIR + o : SF_DIR + o + 3].copy()
         demand = demand + (lost_rate(sf, i, V_d) - np.dot(c, demand)) * c
     return demand
+
+
+@njit(cache=True, error_model="numpy")
+def type2_induced(sf, i, J, v):
+    """(has, rotation): a rotational Type 2 direction without a coupling turns also for
+    the rotation the joints that can rotate the hand along c give it
+    (laws.chang_khatib._type2_task; kernels.targets.induced_rotation)."""
+    if sf[i, SF_KIND] != 0.0 or has_coupling(sf, i):
+        return False, np.zeros(3)
+    c = sf[i, SF_DIR : SF_DIR + 3].copy()
+    return True, induced_rotation(c, J, v, abs(sf[i, SF_MEAS]), sf[i, SF_EPS])
 
 
 @njit(cache=True, error_model="numpy")

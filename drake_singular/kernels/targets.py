@@ -91,6 +91,25 @@ def blend_weight(measure, epsilon, beta):
 
 
 @njit(cache=True, error_model="numpy")
+def induced_rotation(c, J, v, lean, epsilon):
+    """laws.targets.induced_rotation: Σⱼ wⱼ J_ω[:, j] q̇ⱼ over the joints that can rotate
+    the hand along c, wⱼ = smoothstep((|c·ẑⱼ| − lean)/ε) (the same arithmetic)."""
+    out = np.zeros(3)
+    c0, c1, c2 = c[0], c[1], c[2]
+    for j in range(J.shape[1]):
+        a0, a1, a2 = J[0, j], J[1, j], J[2, j]
+        nc = math.sqrt(a0 * a0 + a1 * a1 + a2 * a2)
+        if nc == 0.0:
+            continue
+        x = min(max((abs(c0 * a0 + c1 * a1 + c2 * a2) / nc - lean) / epsilon, 0.0), 1.0)
+        w = x * x * (3.0 - 2.0 * x) * v[j]
+        out[0] += w * a0
+        out[1] += w * a1
+        out[2] += w * a2
+    return out
+
+
+@njit(cache=True, error_model="numpy")
 def type2_target(c, held, turn_axis, has_turn, demand, turn_speed, max_step, target, d_perp):
     """Direction (unit, W) a Type 2 singular direction c should take into ``target``;
     returns (alpha, has_d_perp) with alpha ∈ [0, 1] how much it turns and ``d_perp``

@@ -12,7 +12,13 @@ import numpy as np
 from numba import njit
 
 from drake_singular.kernels.blend import _axis
-from drake_singular.kernels.coupled import has_coupling, lost_rate, rate_limited, type2_demand
+from drake_singular.kernels.coupled import (
+    has_coupling,
+    lost_rate,
+    rate_limited,
+    type2_demand,
+    type2_induced,
+)
 from drake_singular.kernels.layout import (
     DT,
     KD_DIR,
@@ -43,6 +49,7 @@ def strategy_tasks(
     djac,
     t1,
     weights,
+    J,
     v,
     V,
     V_d,
@@ -107,17 +114,26 @@ def strategy_tasks(
         turn_speed = cfg[TURN_ANG_SPEED] if rot else cfg[TURN_LIN_SPEED]
         target = np.empty(3)
         d_perp = np.zeros(3)
+        demand = type2_demand(sf, i, V_d, o)
+        turn_axis, has_turn = sf[i, SF_TURN : SF_TURN + 3], sf[i, SF_HASTURN] != 0.0
+        max_step = cfg[MAX_TURN_RATE] * dt
         alpha, has_dp = type2_target(
-            c,
-            held[i],
-            sf[i, SF_TURN : SF_TURN + 3],
-            sf[i, SF_HASTURN] != 0.0,
-            type2_demand(sf, i, V_d, o),
-            turn_speed,
-            cfg[MAX_TURN_RATE] * dt,
-            target,
-            d_perp,
+            c, held[i], turn_axis, has_turn, demand, turn_speed, max_step, target, d_perp
         )
+        has_ind, induced = type2_induced(sf, i, J, v)
+        if has_ind:  # the target turns for the induced rotation too; alpha stays the command's
+            scratch = np.zeros(3)
+            type2_target(
+                c,
+                held[i],
+                turn_axis,
+                has_turn,
+                demand - induced,
+                turn_speed,
+                max_step,
+                target,
+                scratch,
+            )
         new_held[i] = target
         err = target - (c @ target) * c
         Jc = djac[i]

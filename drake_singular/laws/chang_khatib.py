@@ -51,6 +51,7 @@ from drake_singular.laws.joint_space import (
 )
 from drake_singular.laws.targets import (
     blend_weight,
+    induced_rotation,
     lost_rate,
     lost_row,
     signed_type1_target,
@@ -269,7 +270,9 @@ def _strategy_tasks(
             target = _type1_target(t1, terms, Fstar, desired, Kd, config, type1_targets)
             tasks[i] = [_type1_task(t1, v, target, gains)]
         else:
-            task, new_held[i], alpha, d_perp = _type2_task(s, held[i], v, desired.V, config)
+            task, new_held[i], alpha, d_perp = _type2_task(
+                s, held[i], v, desired.V, config, terms.J
+            )
             tasks[i] = [task]
             _fade_type2(s, weights[i], alpha, d_perp, Fstar, terms.V_WE, Kd, fade)
     return tasks, new_held, fade
@@ -313,10 +316,23 @@ def _type1_task(
 
 
 def _type2_task(
-    s: Singularity, held: np.ndarray, v: np.ndarray, V_desired: np.ndarray, config: StrategyConfig
+    s: Singularity,
+    held: np.ndarray,
+    v: np.ndarray,
+    V_desired: np.ndarray,
+    config: StrategyConfig,
+    J: np.ndarray | None = None,
 ) -> tuple[Task, np.ndarray, float, np.ndarray | None]:
     """(task, target, alpha, d_perp): the singular direction cᵢ driven towards its
-    target (held, or turning; see :func:`~drake_singular.laws.targets.type2_target`)."""
+    target (held, or turning; see :func:`~drake_singular.laws.targets.type2_target`).
+
+    A rotational c without a coupling turns for the rotation the joints that can rotate
+    the hand along it leave to the rest (ω_d minus their
+    :func:`~drake_singular.laws.targets.induced_rotation`), so that an arm leaving the
+    elbow or overhead lock at a wrist lock does not turn the hand along c unopposed
+    (``J``: the task Jacobian; None: the command alone). With a coupling the lost
+    coordinate mixes in the other block, and an axis ⟂ c no longer marks a joint that
+    cannot move it."""
     gains = config.gains
     if s.kind == ROTATIONAL:
         demand = V_desired[:3]
@@ -332,9 +348,13 @@ def _type2_task(
         # The demand along c is the lost coordinate's: with a coupling the rotation
         # (translation) along c that goes with the other block's motion is not lost.
         demand = demand + (lost_rate(s, V_desired) - float(c @ demand)) * c
-    target, alpha, d_perp = type2_target(
-        s, held, demand, turn_speed, gains.max_turn_rate * config.dt
-    )
+    max_step = gains.max_turn_rate * config.dt
+    target, alpha, d_perp = type2_target(s, held, demand, turn_speed, max_step)
+    if J is not None and s.kind == ROTATIONAL and s.coupling is None:
+        # Not an error: the rotation the other joints are giving the hand now. It turns
+        # c; what F* withholds while c turns (alpha, d_perp) stays the command's.
+        induced = induced_rotation(c, J[:3], v, abs(s.measure), s.epsilon)
+        target = type2_target(s, held, demand - induced, turn_speed, max_step)[0]
     # Hold c against internal motion (the model's hold_jacobian: the part of ∂c/∂q in
     # the null space of the reduced Jacobian), else against all of it.
     Jc = s.hold_jacobian if s.hold_jacobian is not None else s.direction_jacobian

@@ -47,6 +47,37 @@ def blend_weight(measure: float, epsilon: float, beta: float) -> float:
     return x * x * (3.0 - 2.0 * x)
 
 
+def induced_rotation(
+    c: np.ndarray, J_w: np.ndarray, v: np.ndarray, lean: float, epsilon: float
+) -> np.ndarray:
+    """The hand's rotation (rad/s, W) by the joints that can rotate it along the
+    rotational lost direction ``c``: Σⱼ wⱼ J_ω[:, j] q̇ⱼ with
+    wⱼ = smoothstep((|c·ẑⱼ| − ``lean``)/``epsilon``) (ẑⱼ the unit column; 0 for a zero
+    column): 0 for an axis leaning out of the plane ⟂ c by no more than ``lean`` (the
+    singularity's |measure|), 1 from ``epsilon`` (its ε) beyond.
+
+    At a wrist lock the wrist's own axes are ⟂ c; off it they lean out of that plane by
+    the measure (|c·ẑ₆| = |sin q₅| on the PUMA, whose measure is sin q₅): they cannot
+    rotate the hand along c by more than the lock's distance. The others (the arm's) can,
+    and the rotation they give the hand is what the wrist must take back. Its part along
+    c the wrist can take back only after turning c away from it, so it belongs in the
+    Type 2 demand with the commanded twist (Chang & Khatib §4.1: turn first, then move).
+    """
+    out = [0.0, 0.0, 0.0]
+    c0, c1, c2 = float(c[0]), float(c[1]), float(c[2])
+    for j in range(J_w.shape[1]):
+        a0, a1, a2 = float(J_w[0, j]), float(J_w[1, j]), float(J_w[2, j])
+        nc = math.sqrt(a0 * a0 + a1 * a1 + a2 * a2)
+        if nc == 0.0:
+            continue
+        x = min(max((abs(c0 * a0 + c1 * a1 + c2 * a2) / nc - lean) / epsilon, 0.0), 1.0)
+        w = x * x * (3.0 - 2.0 * x) * float(v[j])
+        out[0] += w * a0
+        out[1] += w * a1
+        out[2] += w * a2
+    return np.array(out)
+
+
 def type2_target(
     s: Singularity, held: np.ndarray, demand: np.ndarray, turn_speed: float, max_step: float
 ) -> tuple[np.ndarray, float, np.ndarray | None]:
