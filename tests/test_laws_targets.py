@@ -197,10 +197,41 @@ def test_only_a_mapped_target_approaching_the_lock_is_time_faded():
     a = signed_type1_target(_elbow_like(0.008), approach, gains, {}, mapped=False)
     b = signed_type1_target(_elbow_like(0.008), approach, gains, {}, mapped=True)
     assert abs(b[1]) == pytest.approx(abs(a[1]) * 0.5 * gains.kd_measure * 0.006 / 0.5)
-    leave = (0.006, 0.5, 20.0)
+    leave = (0.03, 0.05, 2.0)  # far enough out that the leaving bound does not act
     c = signed_type1_target(_elbow_like(0.008), leave, gains, {}, mapped=False)
     d = signed_type1_target(_elbow_like(0.008), leave, gains, {}, mapped=True)
     assert c == d  # leaving: not faded (it tripled exact-start exits' tracking error)
+
+
+def test_a_mapped_target_leaves_the_lock_no_faster_than_from_rest():
+    """Leaving, a mapped target's ṡ_d is at most √(2 a_max |s_d|) (a_max = max_measure_accel
+    |∇s|, m/s²): a target back in reach at speed (s_d ∝ √(distance), its rate unbounded at
+    the lock) starts ṡ_d at a third of the clip and raises it by less than 8 % of it a
+    tick, where the map's clipped rate went from 0 to the clip at once; rate control is not
+    bounded."""
+    from drake_singular.laws.targets import signed_type1_target
+    from drake_singular.laws.tracking import ControllerGains
+
+    gains, k, v, dt = ControllerGains(), 0.1, 0.28, 1e-3  # m, m/s, s
+    s_el = _elbow_like(0.0)
+    a_max = gains.max_measure_accel * float(np.linalg.norm(s_el.gradient))
+    clip = gains.max_measure_rate * float(np.linalg.norm(s_el.gradient))
+    rates = [0.0]
+    for t in np.arange(dt, 0.1, dt):  # back in reach at t = 0, leaving at v
+        s = math.sqrt(k * v * t)
+        tgt = (s, k * v / (2 * s), -((k * v) ** 2) / (4 * s**3))
+        out = signed_type1_target(_elbow_like(0.0), tgt, gains, {}, mapped=True)
+        assert 0.0 < out[1] <= math.sqrt(2.0 * a_max * s) + 1e-15
+        rates.append(out[1])
+        free = signed_type1_target(_elbow_like(0.0), tgt, gains, {}, mapped=False)
+        assert free[1] == pytest.approx(min(tgt[1], clip), rel=1e-12)
+    # the first tick out: s_d is already √(k v dt) = 5.3 mm (the map's own step); the rate
+    # it may have there is 36 % of the clip, which the map's clipped rate (2.6 m/s) took
+    first = signed_type1_target(_elbow_like(0.0), (rates[1], 10.0, 0.0), gains, {})
+    assert first[1] == pytest.approx(clip)
+    assert rates[1] < 0.4 * clip
+    steps = np.diff(rates[1:])  # then ∝ t^(-3/4) dt while bounded: 7 % of the clip, shrinking
+    assert np.max(np.abs(steps)) == abs(steps[0]) < 0.08 * clip
 
 
 # -------------------------------------------------------------------- induced_rotation

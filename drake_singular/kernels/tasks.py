@@ -97,6 +97,9 @@ def strategy_tasks(
             sd_d = min(max(sd_d, -rate_max), rate_max)
             acc_max = cfg[MAX_MEAS_ACCEL] * gn * min(1.0, abs(s_d) / (0.1 * eps))
             sdd_d = min(max(sdd_d, -acc_max), acc_max)
+            if mapped and sd_d * s_d > 0.0:  # leaving: at most √(2 a_max |s_d|)
+                cap = math.sqrt(2.0 * cfg[MAX_MEAS_ACCEL] * gn * abs(s_d))
+                sd_d = min(max(sd_d, -cap), cap)
             if sd_d * s_d < 0.0:
                 sd_d *= min(1.0, abs(s_d) / (0.1 * eps))
                 rate = abs(tgt[2])  # the map's: the time the target has left to the lock

@@ -179,6 +179,12 @@ def signed_type1_target(
     past any fade in s_d, and its (ṡ_d, s̈_d) dropped from their clips to 0 at once — a
     limit's worth of torque in a tick. (Leaving, the same fade cut exact-start exits'
     steps 5 → 2.6 % but tripled their tracking error, so it is not applied.)
+
+    Leaving the lock, a mapped target's |ṡ_d| is bounded by √(2 a_max |s_d|),
+    a_max = ``max_measure_accel`` |∂sᵢ/∂q|: the rate a start from rest at the lock reaches
+    at the bounded acceleration by the time it is |s_d| out. The map's own rate is
+    unbounded as s_d → 0, so a target that comes back into reach at speed (an over-reach,
+    a joint-space line through the lock) stepped ṡ_d from 0 to its clip in a tick.
     """
     # The targets are odd in the posture sign. Keep the side the arm is on,
     # unless the desired motion leaves sᵢ = 0 (ṡ_d > 0 on the + side) from
@@ -198,6 +204,12 @@ def signed_type1_target(
     acc_max *= min(1.0, abs(s_d) / (0.1 * s.epsilon))
     sdd_d = float(np.clip(sdd_d, -acc_max, acc_max))
     rate = abs(float(tgt[1]))
+    if mapped and sd_d * s_d > 0.0:
+        # Leaving: no faster than a start from rest at the lock under the bounded
+        # acceleration reaches by |s_d|; the map's rate is unbounded there.
+        a_max = gains.max_measure_accel * float(np.linalg.norm(s.gradient))
+        cap = math.sqrt(2.0 * a_max * abs(s_d))
+        sd_d = float(np.clip(sd_d, -cap, cap))
     if sd_d * s_d < 0.0:
         # Approaching the lock: fade the rate too, so a target that reaches or
         # crosses full reach mid-motion (s_d clamped at 0) does not step it.
