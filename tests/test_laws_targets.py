@@ -294,3 +294,30 @@ def test_near_the_wrist_lock_the_induced_rotation_is_the_arms(puma):
                 np.testing.assert_allclose(got, J[:3] @ v, rtol=0, atol=1e-12)
                 full += 1
     assert full >= 4
+
+
+def test_a_mapped_target_starting_to_move_raises_its_acceleration_at_bounded_jerk():
+    """Near the lock the map's s̈_d = k a / (2 s) (+ a v² term) has a gain k/(2s) on the
+    desired point's acceleration a: a min-jerk start towards the lock from 16 mm inside
+    (a = 60 d t/T³) took s̈_d to its clip in the first tick. Bounded by √(a_max k_d |ṡ_d|),
+    it rises as √t from 0, by 12 % of the clip or less a tick (unbounded: 72 % in the first);
+    rate control is not bounded."""
+    from drake_singular.laws.targets import signed_type1_target
+    from drake_singular.laws.tracking import ControllerGains
+
+    gains, k, s0, d, T, dt = ControllerGains(), 1.7, 0.0158, 0.2, 0.48, 1e-3
+    el = _elbow_like(s0)
+    a_max = gains.max_measure_accel * float(np.linalg.norm(el.gradient))
+    acc, free_acc = [0.0], [0.0]
+    for t in np.arange(dt, 0.02, dt):
+        v, a = 30 * d * t**2 / T**3, 60 * d * t / T**3  # toward the lock (s_d falls)
+        tgt = (s0, -k * v / (2 * s0), -k * a / (2 * s0) - (k * v) ** 2 / (4 * s0**3))
+        out = signed_type1_target(el, tgt, gains, {}, mapped=True)
+        assert abs(out[2]) <= math.sqrt(a_max * gains.kd_measure * abs(out[1])) + 1e-12
+        acc.append(out[2])
+        free = signed_type1_target(el, tgt, gains, {}, mapped=False)
+        assert free[2] == pytest.approx(max(tgt[2], -a_max), rel=1e-12)
+        free_acc.append(free[2])
+    assert free_acc[1] < -0.5 * a_max and free_acc[-1] == pytest.approx(-a_max)
+    assert abs(acc[1]) < 0.2 * abs(free_acc[1])  # the first tick's step: 12 % of the clip
+    assert np.max(np.abs(np.diff(acc))) < 0.15 * a_max

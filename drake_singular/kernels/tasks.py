@@ -100,6 +100,9 @@ def strategy_tasks(
             if mapped and sd_d * s_d > 0.0:  # leaving: at most √(2 a_max |s_d|)
                 cap = math.sqrt(2.0 * cfg[MAX_MEAS_ACCEL] * gn * abs(s_d))
                 sd_d = min(max(sd_d, -cap), cap)
+            if mapped:  # and |s̈_d| ≤ √(a_max k_d |ṡ_d|)
+                jcap = math.sqrt(cfg[MAX_MEAS_ACCEL] * gn * cfg[KD_MEAS] * abs(sd_d))
+                sdd_d = min(max(sdd_d, -jcap), jcap)
             if sd_d * s_d < 0.0:
                 sd_d *= min(1.0, abs(s_d) / (0.1 * eps))
                 rate = abs(tgt[2])  # the map's: the time the target has left to the lock

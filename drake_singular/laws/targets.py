@@ -185,6 +185,12 @@ def signed_type1_target(
     at the bounded acceleration by the time it is |s_d| out. The map's own rate is
     unbounded as s_d → 0, so a target that comes back into reach at speed (an over-reach,
     a joint-space line through the lock) stepped ṡ_d from 0 to its clip in a tick.
+
+    One derivative up, a mapped target's |s̈_d| is bounded by √(a_max k_d |ṡ_d|)
+    (k_d = ``kd_measure``): the acceleration a start from rest at the jerk a_max k_d / 2
+    reaches by the rate |ṡ_d|. Near the lock the map's s̈_d ∝ a/s has a gain of k/(2s) on
+    the desired point's acceleration a, so a motion starting towards the lock from inside
+    the neighbourhood took s̈_d to its clip in the first tick.
     """
     # The targets are odd in the posture sign. Keep the side the arm is on,
     # unless the desired motion leaves sᵢ = 0 (ṡ_d > 0 on the + side) from
@@ -210,6 +216,12 @@ def signed_type1_target(
         a_max = gains.max_measure_accel * float(np.linalg.norm(s.gradient))
         cap = math.sqrt(2.0 * a_max * abs(s_d))
         sd_d = float(np.clip(sd_d, -cap, cap))
+    if mapped:
+        # s̈_d no larger than a start from rest at the bounded jerk a_max·k_d/2 reaches by
+        # the rate |ṡ_d| (the map's s̈_d ∝ a/s jumps to its clip as a motion starts).
+        a_max = gains.max_measure_accel * float(np.linalg.norm(s.gradient))
+        jcap = math.sqrt(a_max * gains.kd_measure * abs(sd_d))
+        sdd_d = float(np.clip(sdd_d, -jcap, jcap))
     if sd_d * s_d < 0.0:
         # Approaching the lock: fade the rate too, so a target that reaches or
         # crosses full reach mid-motion (s_d clamped at 0) does not step it.
