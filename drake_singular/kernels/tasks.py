@@ -95,13 +95,14 @@ def strategy_tasks(
             s_d, sd_d, sdd_d = sign * tgt[1], sign * tgt[2], sign * tgt[3]
             rate_max = cfg[MAX_MEAS_RATE] * gn
             sd_d = min(max(sd_d, -rate_max), rate_max)
-            acc_max = cfg[MAX_MEAS_ACCEL] * gn * min(1.0, abs(s_d) / (0.1 * eps))
+            a_max = cfg[MAX_MEAS_ACCEL] * gn
+            acc_max = a_max * min(1.0, abs(s_d) / (0.1 * eps))
             sdd_d = min(max(sdd_d, -acc_max), acc_max)
-            if mapped and sd_d * s_d > 0.0:  # leaving: at most √(2 a_max |s_d|)
-                cap = math.sqrt(2.0 * cfg[MAX_MEAS_ACCEL] * gn * abs(s_d))
-                sd_d = min(max(sd_d, -cap), cap)
-            if mapped:  # and |s̈_d| ≤ √(a_max k_d |ṡ_d|)
-                jcap = math.sqrt(cfg[MAX_MEAS_ACCEL] * gn * cfg[KD_MEAS] * abs(sd_d))
+            if mapped:  # leaving at most √(2 a_max |s_d|); |s̈_d| ≤ √(a_max k_d |ṡ_d|)
+                if sd_d * s_d > 0.0:
+                    cap = math.sqrt(2.0 * a_max * abs(s_d))
+                    sd_d = min(max(sd_d, -cap), cap)
+                jcap = math.sqrt(a_max * cfg[KD_MEAS] * abs(sd_d))
                 sdd_d = min(max(sdd_d, -jcap), jcap)
             if sd_d * s_d < 0.0:
                 sd_d *= min(1.0, abs(s_d) / (0.1 * eps))

@@ -201,25 +201,24 @@ def signed_type1_target(
     else:
         sign = 1.0 if s.measure > 0 else -1.0
     s_d, sd_d, sdd_d = (sign * tgt[0], sign * tgt[1], sign * tgt[2])
-    rate_max = gains.max_measure_rate * float(np.linalg.norm(s.gradient))
+    gn = float(np.linalg.norm(s.gradient))
+    rate_max = gains.max_measure_rate * gn
     sd_d = float(np.clip(sd_d, -rate_max, rate_max))
     # s_d ∝ √(distance to the lock), so s̈_d grows without bound as s_d → 0:
     # bound it (joint acceleration per unit |∂sᵢ/∂q|), and fade the bound to
     # 0 within 0.1 εᵢ of the lock so the feedforward starts and ends smoothly.
-    acc_max = gains.max_measure_accel * float(np.linalg.norm(s.gradient))
-    acc_max *= min(1.0, abs(s_d) / (0.1 * s.epsilon))
+    a_max = gains.max_measure_accel * gn
+    acc_max = a_max * min(1.0, abs(s_d) / (0.1 * s.epsilon))
     sdd_d = float(np.clip(sdd_d, -acc_max, acc_max))
     rate = abs(float(tgt[1]))
-    if mapped and sd_d * s_d > 0.0:
-        # Leaving: no faster than a start from rest at the lock under the bounded
-        # acceleration reaches by |s_d|; the map's rate is unbounded there.
-        a_max = gains.max_measure_accel * float(np.linalg.norm(s.gradient))
-        cap = math.sqrt(2.0 * a_max * abs(s_d))
-        sd_d = float(np.clip(sd_d, -cap, cap))
     if mapped:
-        # s̈_d no larger than a start from rest at the bounded jerk a_max·k_d/2 reaches by
-        # the rate |ṡ_d| (the map's s̈_d ∝ a/s jumps to its clip as a motion starts).
-        a_max = gains.max_measure_accel * float(np.linalg.norm(s.gradient))
+        # No faster than a start from rest at the lock reaches by |s_d| at a_max (the
+        # map's rate is unbounded there), leaving; and s̈_d no larger than one from rest
+        # at the jerk a_max·k_d/2 reaches by the rate |ṡ_d| (the map's s̈_d ∝ a/s jumps to
+        # its clip as a motion starts).
+        if sd_d * s_d > 0.0:
+            cap = math.sqrt(2.0 * a_max * abs(s_d))
+            sd_d = float(np.clip(sd_d, -cap, cap))
         jcap = math.sqrt(a_max * gains.kd_measure * abs(sd_d))
         sdd_d = float(np.clip(sdd_d, -jcap, jcap))
     if sd_d * s_d < 0.0:
