@@ -268,12 +268,12 @@ def test_exact_translational_lock_falls_back(arms, pairs):
 
 
 @pytest.mark.parametrize("name", ("iiwa14", "ur5e"))
-def test_a_joint_past_its_speed_cap_hands_the_tick_to_the_numpy_law(arms, name):
-    """The speed guard (a joint faster than 90 % of its velocity limit) is a joint-space
-    level the kernels do not compute. It is off by default with the numeric model (see
-    BUILD_NOTES, "The speed guard"); asked for, the compiled numeric tick hands such a tick
-    to the numpy law, so both give the guarded torque; off, both give the same unguarded
-    one."""
+def test_a_joint_past_its_guard_speed_hands_the_tick_to_the_numpy_law(arms, name):
+    """The speed guard (a bound on each joint's acceleration that stops it at 95 % of its
+    velocity limit) acts in the numpy law; the kernels tell when it does. It is off by
+    default with the numeric model (see BUILD_NOTES, "The speed guard"); asked for, the
+    compiled numeric tick hands a tick where it binds to the numpy law, so both give the
+    guarded torque; off, both give the same unguarded one."""
     arm = arms[name]
     assert not SingularityController(arm.plant, arm.frame).law().config.velocity_limits.guard
     rng = np.random.default_rng(7)
@@ -281,9 +281,9 @@ def test_a_joint_past_its_speed_cap_hands_the_tick_to_the_numpy_law(arms, name):
     q = np.full(n, 0.4)  # away from every lock: the guard is the only reason to hand over
     limits = VelocityLimits.from_plant(arm.plant).limits
     v = np.zeros(n)
-    v[1] = 0.95 * limits[1]  # joint 2 past its cap (0.9 of the limit)
+    v[1] = 0.99 * limits[1]  # past its guard speed (95 %): a stiff guard (2000/s) slows it
     for guard in (True, False):
-        vel = VelocityLimits.from_plant(arm.plant, guard=guard)
+        vel = VelocityLimits.from_plant(arm.plant, guard=guard, kd=2000.0)
         pair = NumericPair.for_arm(arm.plant, arm.frame, arm.rows, velocity_limits=vel)
         case = random_case(pair, arm.plant, arm.frame, q, rng)
         pair.assert_equal(np.r_[q, v], *case[1:])

@@ -20,10 +20,12 @@ from drake_singular.laws.joint_space import (
     JointLimits,
     PostureTask,
     VelocityLimits,
-    guard_weights,
     kept_rows_map,
     limit_weights,
     measure_rate_scale,
+    speed_bounds,
+    speed_brake_torques,
+    speed_guard_speeds,
     speed_scale,
 )
 from drake_singular.opspace import eval_opspace_terms
@@ -134,20 +136,64 @@ def test_limit_weights_are_c1_and_saturate():
     assert np.max(np.abs(slope)) <= 1.5 / 0.05 + 1e-9  # smoothstep slope 1.5/width
 
 
-def test_guard_weights_are_c1_and_saturate():
-    vel = VelocityLimits([3.0])  # cap 0.9 · 3 = 2.7 rad/s, full at 2.85
-    v = np.linspace(2.5, 3.2, 3501)
-    w = np.array([guard_weights(np.array([x]), vel)[0] for x in v])
-    assert np.all(w[v <= 2.7] == 0.0) and np.all(w[v >= 2.85] == 1.0)
-    slope = np.diff(w) / np.diff(v)
-    assert np.max(np.abs(np.diff(slope))) < 0.2  # C¹
-    assert np.max(np.abs(slope)) <= 1.5 / 0.15 + 1e-9
-    # odd in v: the same weight at −v
-    assert np.array_equal(w, [guard_weights(np.array([-x]), vel)[0] for x in v])
-    # fraction 1: the guard starts at the limit and is full 5 % of it above
-    full = VelocityLimits([3.0], fraction=1.0)
-    assert guard_weights(np.array([3.0]), full)[0] == 0.0
-    assert guard_weights(np.array([3.15]), full)[0] == 1.0
+def test_speed_bounds_keep_a_joint_below_its_guard_speed():
+    vel = VelocityLimits([3.0], kd=40.0)  # commands scaled to 2.7 rad/s, guard at 2.85
+    cap, kd = 2.85, 40.0
+    assert speed_guard_speeds(vel) == pytest.approx([cap])
+    v = np.linspace(-3.2, 3.2, 6401)
+    lo, hi = speed_bounds(v, vel)  # the one limit broadcast over the speeds
+    assert np.allclose(lo, -hi[::-1], rtol=0, atol=1e-9)  # the same bound for −q̇
+    # 0 at the guard speed; above it the joint is brought back at rate kd
+    assert speed_bounds(np.array([cap]), vel)[1][0] == pytest.approx(0.0, abs=1e-12)
+    above = v > cap
+    assert np.allclose(hi[above], kd * (cap - v[above]))
+    # never below the exponential approach kd·x (x = cap − q̇) within 1.8 cap of it: the
+    # guard binds later than a linear barrier would
+    x = cap - v
+    near = (x >= 0) & (x <= 1.8 * cap)
+    assert np.all(hi[near] >= kd * x[near] - 1e-9)
+    # continuous, with a finite slope at the guard speed (10 kd)
+    slope = np.diff(hi) / np.diff(v)
+    assert np.max(np.abs(slope)) <= 10 * kd * (1 + 1e-3)
+    # a joint accelerated at the bound approaches the guard speed and does not cross it,
+    # its acceleration falling at no more than the jerk kd²·cap (rad/s³)
+    q_dot, dt, accels = 0.0, 1e-3, []
+    for _ in range(3000):
+        accels.append(speed_bounds(np.array([q_dot]), vel)[1][0])
+        q_dot += dt * accels[-1]
+    assert cap - 0.01 < q_dot <= cap
+    assert np.max(np.abs(np.diff(accels))) / dt <= kd**2 * cap * (1 + 1e-6)
+
+
+def test_speed_brake_moves_only_the_bound_joints_onto_their_bounds(iiwa):
+    """The joints' own brake: a joint accelerated past its bound is brought onto it by
+    torques on the bound joints alone (those it pushes past theirs join), the least change
+    in the metric of A; within the bounds it changes nothing."""
+    plant, _ = iiwa
+    ctx = plant.CreateDefaultContext()
+    plant.SetPositions(ctx, np.array([0.3, 0.5, 0.2, -1.8, 0.1, 0.85, 0.2]))
+    A = plant.CalcMassMatrix(ctx)
+    b = np.zeros(7)
+    vel = VelocityLimits.from_plant(plant)
+    v = 0.9 * speed_guard_speeds(vel) * np.array([1, 0, 0, 0, 0, 0, -1])  # q1, q7 fast
+    lo, hi = speed_bounds(v, vel)
+    qdd = np.array([1.2 * hi[0], 0.0, 0.0, 0.0, 0.0, 0.0, 1.5 * lo[6]])  # both too hard
+    tau = A @ qdd
+    out = speed_brake_torques(A, b, tau, v, vel)
+    got = np.linalg.solve(A, out - b)
+    assert got[0] == pytest.approx(hi[0], rel=1e-9) and got[6] == pytest.approx(lo[6], rel=1e-9)
+    assert np.all(got >= lo - 1e-9) and np.all(got <= hi + 1e-9)
+    assert np.array_equal((out - tau)[1:6], np.zeros(5))  # only the bound joints' torques
+    # the least change: any other change with the same two accelerations costs more
+    d = out - tau
+    Ainv = np.linalg.inv(A)
+    rng = np.random.default_rng(2)
+    for _ in range(20):
+        dq = np.linalg.solve(A, d) + np.r_[0, rng.standard_normal(5), 0]
+        alt = A @ dq
+        assert alt @ Ainv @ alt >= d @ Ainv @ d - 1e-9
+    within = A @ (0.5 * np.clip(qdd, lo, hi))
+    assert np.array_equal(speed_brake_torques(A, b, within, v, vel), within)
 
 
 def test_kept_rows_map_fades_to_the_projector():
@@ -235,25 +281,68 @@ def test_limit_level_hands_over_without_a_step(iiwa):
 
 
 def test_speed_guard_decelerates_a_fast_joint_at_the_top(iiwa):
-    """A joint above its speed cap gets q̈ᵢ = −k_d(q̇ᵢ − cap) at the top of the hierarchy,
-    whatever the task asks; the 6-D task below it is still realized (redundancy)."""
+    """A joint above its guard speed that the tick slows more gently than at the guard's
+    rate k_d gets q̈ᵢ = −k_d(q̇ᵢ − cap) at the top of the hierarchy, whatever the task
+    asks; the 6-D task below it is still realized (redundancy: the hierarchy is solved
+    again below the joint, the excess acceleration being well past the phase-in)."""
     plant, frame = iiwa
-    vel = VelocityLimits.from_plant(plant)
+    vel = VelocityLimits.from_plant(plant, kd=100.0)  # faster than the task's 40/s
     q = np.array([0.3, 0.5, 0.2, -1.8, 0.1, 0.85, 0.2])
     v = np.array([0.1, -0.2, 0.1, 0.05, 0.0, 0.1, 0.0])
-    cap = vel.fraction * vel.limits[6]
-    v[6] = -(cap + 0.6 * (vel.limits[6] - cap))  # weight 1, moving in −q7
-    r, terms = _law_tick(plant, frame, q, v, StrategyConfig(velocity_limits=vel))
+    cap = speed_guard_speeds(vel)[6]  # halfway between 90 % of the limit and the limit
+    v[6] = -1.2 * vel.limits[6]  # moving in −q7, past its limit (pushed there)
+    terms, _ = _terms(plant, frame, q, v)
+    V_d = v[6] * terms.J[:, 6]  # asked to go on (scaled to the cap)
+    unguarded = StrategyConfig(velocity_limits=VelocityLimits.from_plant(plant, guard=False))
+    free, _ = _law_tick(plant, frame, q, v, unguarded, V_d=V_d)
+    r, _ = _law_tick(plant, frame, q, v, StrategyConfig(velocity_limits=vel), V_d=V_d)
+    vdot_free = np.linalg.solve(terms.A, free.tau - terms.g - terms.b)
     vdot = np.linalg.solve(terms.A, r.tau - terms.g - terms.b)
     want = -vel.kd * (v[6] + cap)  # rad/s²: > 0, slowing q7 back to −cap
+    assert vdot_free[6] < want  # the task alone slows it less
     assert want > 0 and vdot[6] == pytest.approx(want, rel=1e-8)
-    e_free = np.linalg.norm(terms.J @ vdot + terms.Jdotv - (-40.0 * terms.V_WE))
-    assert e_free < 1e-6
-    # below the cap the guard is off: the tick equals the one without velocity limits
+    lo, hi = speed_bounds(v, vel)
+    assert np.all(vdot >= lo - 1e-9) and np.all(vdot <= hi + 1e-9)
+    # the 6-D task (the command's scaled PD) below it: realized as without the guard
+    e_task = terms.J @ (vdot - vdot_free)
+    assert np.linalg.norm(e_task) < 1e-6
+    # within the bounds the guard is off: the tick equals the one without velocity limits
     v[6] = 0.9 * cap
     on, _ = _law_tick(plant, frame, q, v, StrategyConfig(velocity_limits=vel))
     off, _ = _law_tick(plant, frame, q, v, StrategyConfig())
     assert np.array_equal(on.tau, off.tau)
+
+
+def test_speed_guard_takes_the_bound_where_the_tick_reaches_it(iiwa):
+    """Swept through the speed where the tick's acceleration of a joint meets its bound,
+    the guarded acceleration is min(the tick's, the bound) and the torque does not step
+    there (the guard's weight used to switch a −k_d(q̇ − cap) task in over 0.15 rad/s,
+    taking away up to 100 rad/s² in one or two ticks)."""
+    plant, frame = iiwa
+    # q7 the only joint the bounds can reach (the others' limits are far), a soft guard
+    limits = [100.0] * 6 + [2.0]  # q7's cap: 1.8 rad/s
+    guarded = StrategyConfig(velocity_limits=VelocityLimits(limits, kd=5.0))
+    free = StrategyConfig(velocity_limits=VelocityLimits(limits, kd=5.0, guard=False))
+    q = np.array([0.3, 0.5, 0.2, -1.8, 0.1, 0.85, 0.2])
+    terms, _ = _terms(plant, frame, q, np.zeros(7))
+    V_d = 1.5 * terms.J[:, 6]  # turn q7 alone at 1.5 rad/s
+    speeds = np.linspace(1.2, 1.5, 301)
+    taus, bound_side = [], []
+    for v7 in speeds:
+        v = np.r_[np.zeros(6), v7]
+        g, t = _law_tick(plant, frame, q, v, guarded, V_d=V_d)
+        u, _ = _law_tick(plant, frame, q, v, free, V_d=V_d)
+        a_g = np.linalg.solve(t.A, g.tau - t.g - t.b)[6]
+        a_u = np.linalg.solve(t.A, u.tau - t.g - t.b)[6]
+        hi = speed_bounds(v, guarded.velocity_limits)[1][6]
+        assert a_g == pytest.approx(min(a_u, hi), abs=1e-7)  # rad/s²
+        taus.append(g.tau)
+        bound_side.append(a_u > hi)
+    switch = int(np.argmin(bound_side)) - 1  # the last bound speed
+    assert bound_side[0] and not bound_side[-1] and 0 < switch < len(speeds) - 2
+    steps = np.abs(np.diff(np.array(taus), axis=0)).max(axis=1)  # N·m per 1 mrad/s
+    # across the switch the torque changes no more than within the regimes either side
+    assert steps[switch] <= 1.05 * max(steps[switch - 1], steps[switch + 1])
 
 
 def test_speed_guard_bounds_a_fast_turn_about_the_wrists_lost_axis():

@@ -96,12 +96,11 @@ def pack_joint_check(
     kd_rows,
     eps,
     limit_fraction,
-    guard=False,
 ) -> np.ndarray:
     """The ``jc`` array (layout: kernels.tick_check)."""
     lf = np.asarray(limit_fraction, dtype=float).reshape(-1)
     head = np.array([1.0 if rate_binds else 0.0, float(damping), float(lf.shape[0])])
-    parts = (head, lo_edge, hi_edge, cat_gain, cat_max, kd_rows, eps, lf, [1.0 if guard else 0.0])
+    parts = (head, lo_edge, hi_edge, cat_gain, cat_max, kd_rows, eps, lf)
     return np.concatenate([np.asarray(a, dtype=float).reshape(-1) for a in parts])
 
 

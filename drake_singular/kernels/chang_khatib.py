@@ -15,6 +15,7 @@ import numpy as np
 from numba import njit
 
 from drake_singular.kernels.blend import blended_torques
+from drake_singular.kernels.joint_space import speed_bound_binds
 from drake_singular.kernels.layout import BLEND, KD_NULL, KD_ORI, KD_POS, SF_DIR, SF_EPS, SF_MEAS
 from drake_singular.kernels.linalg import mass_matrix_inverse
 from drake_singular.kernels.opspace import osc_torques
@@ -153,18 +154,19 @@ def finish(tau, g, A, v, kd_null, limits, e, out):
 
 @njit(cache=True, error_model="numpy")
 def puma_tick(x, X_d, V_d, A_d, held_in, A, b, g, J, Jdotv, X_WE, pc, idx, cfg, postures,
-              excluded, limits, jc, ws, sf, grad, djac, t1, out, mode):  # fmt: skip
+              excluded, limits, jc, guard, ws, sf, grad, djac, t1, out, mode):  # fmt: skip
     """One controller tick with the analytic PUMA model, from the controller's arrays as
     Drake gives them: the state x = [q; v], the desired pose X_d and the pose X_WE of Ep
     (4×4), V_d, A_d, the held directions (3k, flat), the plant terms A, b = C v,
-    g = −τ_g, J, J̇v; constants pc, idx, cfg, postures, excluded, limits and ``jc``
-    (kernels.buffers.pack_joint_check); scratch ``ws`` (kernels.buffers.ws_size), sf, grad,
-    djac, t1; outputs into ``out``.
+    g = −τ_g, J, J̇v; constants pc, idx, cfg, postures, excluded, limits, ``jc``
+    (kernels.buffers.pack_joint_check) and ``guard`` (the speed guard's [k_d, guard
+    speeds], empty: off; :func:`~.joint_space.speed_bound_binds`); scratch ``ws``
+    (kernels.buffers.ws_size), sf, grad, djac, t1; outputs into ``out``.
 
     Runs the analysis (:func:`~drake_singular.kernels.puma560.puma_analysis`) from J and
     X_WE into sf/grad/djac (unless ``mode`` has ANALYSED: they hold it for this state
     already), the elbow's Type 1 target from the desired wrist-centre motion, then
-    :func:`law` and the joint-space check (returns FINITE | NEEDS_ORACLE bits of
+    :func:`law`, the joint-space check and the speed guard's (returns FINITE | NEEDS_ORACLE bits of
     kernels.tick_check)."""
     n, k = grad.shape[1], sf.shape[0]
     nq = x.shape[0] - n
@@ -195,5 +197,7 @@ def puma_tick(x, X_d, V_d, A_d, held_in, A, b, g, J, Jdotv, X_WE, pc, idx, cfg, 
                  postures, excluded, limits, out)  # fmt: skip
     code = FINITE if finite else 0
     if joint_check(jc, q, v, J, Jdotv, V_d, A_d, out, n, k):
+        code |= NEEDS_ORACLE
+    elif speed_bound_binds(A, b, g, out[n : 2 * n], v, guard):
         code |= NEEDS_ORACLE
     return code

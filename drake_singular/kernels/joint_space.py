@@ -6,6 +6,9 @@ kernels do not compute.
 the commanded task speed would have to be scaled to respect the joint velocity limits
 (:func:`command_speed_ratio` is ``laws.joint_space.speed_scale``'s ratio, step for step).
 Such ticks are rare (the PUMA's built-in scenarios have none) and run the numpy law.
+
+:func:`speed_bound_binds` is True when the law's speed guard acts
+(``laws.joint_space.speed_bounds``); such ticks run the numpy law too.
 """
 
 import math
@@ -14,6 +17,7 @@ import numpy as np
 from numba import njit
 
 from drake_singular.kernels.lapack import solve
+from drake_singular.kernels.linalg import mass_matrix_inverse
 
 
 @njit(cache=True, error_model="numpy")
@@ -65,10 +69,9 @@ def estimate_weights(measures, eps, out):
 
 @njit(cache=True, error_model="numpy")
 def needs_joint_levels(q, v, lo_edge, hi_edge, J, Jdotv, V_d, A_d, e, cat_gain, cat_max, kd,
-                       dirs, measures, eps, limit_fraction, damping, guard):  # fmt: skip
+                       dirs, measures, eps, limit_fraction, damping):  # fmt: skip
     """True if a joint is inside its limit buffer (q < lo_edge or q > hi_edge; ±inf edges
-    where off), moves faster than its cap ``limit_fraction`` with ``guard`` (the speed guard
-    acts), or the command a time constant ahead, V_d + sat(cat_gain·e) + (A_d − J̇v)/kd (the
+    where off), or the command a time constant ahead, V_d + sat(cat_gain·e) + (A_d − J̇v)/kd (the
     catch-up saturated per block at cat_max = (angular, linear)), implies joint rates
     beyond ``limit_fraction`` (an empty ``limit_fraction``: no velocity limits), the
     directions of the singularities of ``measures`` (with their ``eps``) left out of the
@@ -78,10 +81,6 @@ def needs_joint_levels(q, v, lo_edge, hi_edge, J, Jdotv, V_d, A_d, e, cat_gain, 
             return True
     if limit_fraction.shape[0] == 0:
         return False
-    if guard:
-        for i in range(v.shape[0]):
-            if abs(v[i]) > limit_fraction[i]:
-                return True
     V = np.empty(6)
     for b in range(2):
         c = cat_gain[3 * b : 3 * b + 3] * e[3 * b : 3 * b + 3]
@@ -93,3 +92,36 @@ def needs_joint_levels(q, v, lo_edge, hi_edge, J, Jdotv, V_d, A_d, e, cat_gain, 
         V[i] = V[i] + (A_d[i] - Jdotv[i]) / kd[i]
     weights = estimate_weights(measures, eps, np.empty(measures.shape[0]))
     return command_speed_ratio(J, V, dirs, weights, limit_fraction, damping) > 1.0
+
+
+@njit(cache=True, error_model="numpy")
+def _bound(margin, cap, kd):
+    """``laws.joint_space.speed_bounds``' bound (rad/s²) at a margin (rad/s) to ``cap``."""
+    if margin >= 0.0:
+        x0 = 0.1 * cap
+        return kd * (np.sqrt(2.0 * cap * margin + x0 * x0) - x0)
+    return kd * margin
+
+
+@njit(cache=True, error_model="numpy")
+def speed_bound_binds(A, b, g, tau, v, guard):
+    """Whether the speed guard acts this tick (``laws.joint_space.speed_bounds``): a
+    joint's acceleration under the unclipped torque ``tau`` (gravity included),
+    q̈ = A⁻¹(τ − b − g), outside its bounds. ``guard`` = [k_d, guard speed of each joint
+    (rad/s)] (empty: off). Non-finite accelerations do not count (the never-NaN
+    fallback handles them)."""
+    n = v.shape[0]
+    if guard.shape[0] == 0:
+        return False
+    kd = guard[0]
+    Ainv = np.empty((n, n))
+    if not mass_matrix_inverse(A, Ainv):
+        return False
+    qdd = Ainv @ (tau - b - g)
+    for i in range(n):
+        if not np.isfinite(qdd[i]):
+            continue
+        cap = guard[1 + i]
+        if qdd[i] > _bound(cap - v[i], cap, kd) or qdd[i] < -_bound(cap + v[i], cap, kd):
+            return True
+    return False

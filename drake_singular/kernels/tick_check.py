@@ -11,7 +11,7 @@ Layouts (float64, C order; packed by :mod:`.buffers`):
   p_WE (3);
 - ``jc`` (``buffers.pack_joint_check``): the joint-space check's constants: [rate_binds,
   damping, len(limit_fraction), lo_edge (n), hi_edge (n), cat_gain (6), cat_max (2),
-  kd_rows (6), eps (k), limit_fraction (0 or n), 1 if the speed guard is on else 0].
+  kd_rows (6), eps (k), limit_fraction (0 or n)].
 """
 
 from numba import njit
@@ -30,7 +30,8 @@ NEEDS_ORACLE = 2  # a joint-space level acts: the numpy law runs this tick
 def joint_check(jc, q, v, J, Jdotv, V_d, A_d, out, n, k):
     """Whether the tick in ``out`` needs the joint-space levels (``needs_oracle`` of
     laws.compiled: the Type 1 rate bound with a weight > 0, a joint in its limit
-    buffer or above its speed cap, or a command to scale to the velocity limits)."""
+    buffer, or a command to scale to the velocity limits; the speed guard is the
+    kernels' own)."""
     o_me = 3 * n + 6
     if jc[0] != 0.0:
         for i in range(k):
@@ -46,8 +47,6 @@ def joint_check(jc, q, v, J, Jdotv, V_d, A_d, out, n, k):
     e = out[3 * n : 3 * n + 6]
     dirs = out[o_me + 3 * k : o_me + 9 * k].reshape((k, 6))
     measures = out[o_me : o_me + k]
-    guard = jc[a + k + nlf] != 0.0
     return needs_joint_levels(
-        q, v, lo, hi, J, Jdotv, V_d, A_d, e, cat_gain, cat_max, kd, dirs, measures, eps, lf, jc[1],
-        guard,
+        q, v, lo, hi, J, Jdotv, V_d, A_d, e, cat_gain, cat_max, kd, dirs, measures, eps, lf, jc[1]
     )  # fmt: skip

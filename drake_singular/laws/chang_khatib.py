@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import dataclasses
 import itertools
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -41,12 +42,13 @@ from drake_singular.laws.joint_space import (
     PostureTask,
     VelocityLimits,
     estimate_weight,
-    guard_acceleration,
-    guard_weights,
     limit_task,
     limit_weights,
     measure_rate_scale,
     posture_acceleration,
+    speed_bounds,
+    speed_brake_torques,
+    speed_guard_speeds,
     speed_scale,
 )
 from drake_singular.laws.targets import (
@@ -191,6 +193,10 @@ def singularity_torques(
     Fstar = Fstar + fade
     joint = JointLevels(terms.q, v, config, q_nominal)
     tau = _task_torques(terms, v, sings, weights, Fstar, strategy_tasks, config, joint)
+    vel = config.velocity_limits
+    if vel is not None and vel.guard:
+        tau = _speed_guarded(terms, v, sings, weights, Fstar, strategy_tasks, config, q_nominal,
+                             tau, vel, np.asarray(effort_limits, dtype=float))  # fmt: skip
     return finish_tick(
         tau + terms.g,
         terms.g,
@@ -401,6 +407,93 @@ def _fade_type2(
         fade[blk] -= amount * along * axis_
 
 
+#: Where solving the hierarchy again below the joints the speed guard binds changes the
+#: torque by more than this many times the joints' own brake does (A⁻¹-norm), the torque
+#: fades to that brake, fully at twice it (smoothstep) ...
+GUARD_RESOLVE_RATIO = 2.0
+#: ... a change within this fraction of the effort limits counting as cheap whatever the
+#: brake's (the brake of a joint that barely crosses its bound is ~0).
+GUARD_CHEAP_FRACTION = 0.1
+#: The solution below the bound joints takes over from the brake as the tick's excess
+#: acceleration grows from 0 to this fraction of k_d·(guard speed) (smoothstep).
+GUARD_PHASE_FRACTION = 0.1
+
+
+def _speed_guarded(
+    terms: OpSpaceTerms,
+    v: np.ndarray,
+    sings: Sequence[Singularity],
+    weights: np.ndarray,
+    Fstar: np.ndarray,
+    strategy_tasks: dict[int, list[Task]],
+    config: StrategyConfig,
+    q_nominal: np.ndarray | None,
+    tau: np.ndarray,
+    vel: VelocityLimits,
+    effort_limits: np.ndarray,
+) -> np.ndarray:
+    """The tick's torque with each joint's acceleration within its speed bounds
+    (:func:`~drake_singular.laws.joint_space.speed_bounds`; ``tau``: the tick's, gravity
+    excluded).
+
+    A joint that ``tau`` accelerates beyond its bounds gets a joint task at the top, the
+    nearer bound, and the hierarchy is solved again below it, until no further joint
+    crosses its bound (at most n rounds): the task keeps what the other joints can give
+    (braking the elbow alone at an over-reach turned the hand by 22 mrad; solved below
+    it, 1.6). Where the task below needs the bound joints (the elbow's measure below a
+    bound q3), that solution asks the others for torques at their limits, so where its
+    torque change exceeds :data:`GUARD_RESOLVE_RATIO` times that of the joints' own
+    brake (:func:`~drake_singular.laws.joint_space.speed_brake_torques`, A⁻¹-norm; and
+    :data:`GUARD_CHEAP_FRACTION` of the effort limits) the torque fades to the brake
+    (at the sweep's spikes the ratio was 22–66, at an over-reach 1.4–4). Every part is 0
+    where a joint reaches its bound, so the torque does not step where the guard starts
+    or stops acting."""
+    lo, hi = speed_bounds(v, vel)
+    Ainv = mass_matrix_inverse(terms.A)
+    tau0 = tau
+    qdd0 = Ainv @ (tau0 - terms.b)
+    bound: dict[int, float] = {}
+    for _ in range(v.shape[0]):
+        qdd = Ainv @ (tau - terms.b)
+        new = {
+            i: float(min(max(qdd[i], lo[i]), hi[i]))
+            for i in range(v.shape[0])
+            if i not in bound and np.isfinite(qdd[i]) and not lo[i] <= qdd[i] <= hi[i]
+        }
+        if not new:
+            break
+        bound.update(new)
+        joint = JointLevels(terms.q, v, config, q_nominal, bound)
+        tau = _task_torques(terms, v, sings, weights, Fstar, strategy_tasks, config, joint)
+    if not bound:
+        return tau
+    brake = speed_brake_torques(terms.A, terms.b, tau0, v, vel)
+    # The solution again below the bound joints, as far as the tick's acceleration exceeds
+    # the bounds (it is not the tick's where a joint starts being bound and a level below
+    # is least-squares; the brake is) ...
+    scale = GUARD_PHASE_FRACTION * vel.kd * speed_guard_speeds(vel)
+    excess = max(
+        abs(float(np.clip(qdd0[i], lo[i], hi[i]) - qdd0[i])) / float(scale[i])
+        for i in bound
+        if np.isfinite(qdd0[i])
+    ) if any(np.isfinite(qdd0[i]) for i in bound) else 1.0  # fmt: skip
+    use = _smoothstep(excess)
+    # ... and cheap next to the brake (a change within a fraction of the limits is cheap)
+    d_solve, d_brake = tau - tau0, brake - tau0
+    floor = GUARD_CHEAP_FRACTION * effort_limits
+    n_ref = max(float(d_brake @ Ainv @ d_brake), float(floor @ Ainv @ floor))
+    if n_ref > 0.0:
+        ratio = math.sqrt(max(float(d_solve @ Ainv @ d_solve), 0.0) / n_ref)
+        use *= 1.0 - _smoothstep((ratio - GUARD_RESOLVE_RATIO) / GUARD_RESOLVE_RATIO)
+    return brake + use * (tau - brake)
+
+
+def _smoothstep(x: float) -> float:
+    """0 for x ≤ 0, 1 for x ≥ 1, 3x² − 2x³ between (C¹)."""
+    x = min(max(x, 0.0), 1.0)
+    return x * x * (3.0 - 2.0 * x)
+
+
 def _task_torques(
     terms: OpSpaceTerms,
     v: np.ndarray,
@@ -517,29 +610,28 @@ class JointLevels:
         v: np.ndarray,
         config: StrategyConfig,
         q_nominal: np.ndarray | None,
+        bound: dict[int, float] | None = None,
     ):
         n = v.shape[0]
-        lim, vel = config.joint_limits, config.velocity_limits
-        # Each joint's top-level task: its position limit's and its speed guard's, weighed
-        # by their weights (continuous where both act), at the larger of the two weights.
-        wp, wg = np.zeros(n), np.zeros(n)
+        lim = config.joint_limits
+        # Each joint's top-level task: its position limit's, weighed by its weight, or,
+        # for a joint whose acceleration the speed guard bounds (``bound``: joint → q̈ᵢ,
+        # rad/s²), that acceleration at weight 1 (replacing the limit's: the bound was
+        # taken from the tick that had it, so the torque is continuous where it starts).
+        wp = np.zeros(n)
         self.limit_targets = np.zeros(n)
         if lim is not None:
             assert q is not None, "joint limits need the positions (OpSpaceTerms.q)"
             wp = limit_weights(q, lim)
-        if vel is not None and vel.guard:
-            wg = guard_weights(v, vel)
-        self.limit_weights = np.maximum(wp, wg)
-        self.limit_joints = [i for i in range(n) if self.limit_weights[i] > 0.0]
-        for i in self.limit_joints:
-            target = 0.0
+        self.limit_weights = wp.copy()
+        for i in range(n):
             if wp[i] > 0.0:
                 assert q is not None and lim is not None
-                target += wp[i] * float(limit_task(q, v, [i], lim)[1][0])
-            if wg[i] > 0.0:
-                assert vel is not None
-                target += wg[i] * guard_acceleration(v, i, vel)
-            self.limit_targets[i] = target / (wp[i] + wg[i])
+                self.limit_targets[i] = float(limit_task(q, v, [i], lim)[1][0])
+        for i, qdd in (bound or {}).items():
+            self.limit_weights[i] = 1.0
+            self.limit_targets[i] = qdd
+        self.limit_joints = [i for i in range(n) if self.limit_weights[i] > 0.0]
         if config.posture is not None and q_nominal is not None:
             assert q is not None, "the posture level needs the positions (OpSpaceTerms.q)"
             xdd = posture_acceleration(q, v, q_nominal, config.posture)
@@ -548,8 +640,8 @@ class JointLevels:
         self.bottom = Task(np.eye(n), xdd, np.zeros(n), rcond=1e-9)
 
     def limit_subsets(self) -> list[tuple[list[Task], float]]:
-        """(top levels, weight) of each subset L of the joints in a limit buffer or above
-        their speed cap: their joint task (none for the empty subset) and
+        """(top levels, weight) of each subset L of the joints in a limit buffer: their
+        joint task (none for the empty subset) and
         Π_{i∈L} wᵢ Π_{j∉L} (1 − wⱼ)."""
         joints, w = self.limit_joints, self.limit_weights
         if not joints:

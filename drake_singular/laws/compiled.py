@@ -33,6 +33,7 @@ from drake_singular.kernels.inputs import check_inputs
 from drake_singular.kernels.tick_check import ANALYSED, FINITE, NEEDS_ORACLE
 from drake_singular.laws.base import LawSetup
 from drake_singular.laws.chang_khatib import ChangKhatibLaw, ControllerGains
+from drake_singular.laws.joint_space import speed_guard_speeds
 from drake_singular.singularities.puma560 import PUMA560_JOINT_NAMES, Puma560Singularities
 
 # The kernels take Drake's arrays as they come (column-major matrices, strided views), so
@@ -98,7 +99,11 @@ class CompiledChangKhatibLaw(ChangKhatibLaw):
             np.zeros(0) if vel is None else np.array(vel.fraction * vel.limits, dtype=float)
         )
         self.speed_damping = 0.0 if vel is None else float(vel.damping)
-        self.guard = vel is not None and vel.guard
+        # the speed guard, computed by the kernels: [k_d, guard speeds] (empty: off)
+        self.guard = (
+            np.r_[vel.kd, speed_guard_speeds(vel)] if vel is not None and vel.guard
+            else np.zeros(0)
+        )  # fmt: skip
         self.eps = np.array(self.pc[L.PC_EPS : L.PC_EPS + self.k])
         # the Type 1 rate bound of the numpy law binds only if the velocity limits are
         # below max_measure_rate (never with the PUMA's default 3 rad/s)
@@ -107,7 +112,7 @@ class CompiledChangKhatibLaw(ChangKhatibLaw):
         )
         self.jc = pack_joint_check(
             self.rate_binds, self.speed_damping, self.lo_edge, self.hi_edge, self.cat_gain,
-            self.cat_max, self.kd_rows, self.eps, self.limit_fraction, self.guard,
+            self.cat_max, self.kd_rows, self.eps, self.limit_fraction,
         )  # fmt: skip
 
     @classmethod
@@ -161,7 +166,7 @@ class CompiledChangKhatibLaw(ChangKhatibLaw):
         caller runs the numpy law for it instead."""
         code = puma_tick(
             x, X_d, V_d, A_d, held, *terms, self.pc, self.idx, self.cfg, self.postures,
-            self.excluded, self.limits, self.jc, buf.ws, analysis.sf, analysis.grad,
+            self.excluded, self.limits, self.jc, self.guard, buf.ws, analysis.sf, analysis.grad,
             analysis.djac, buf.t1, buf.out, ANALYSED if analysed else 0,
         )  # fmt: skip
         buf.finite = bool(code & FINITE)
@@ -237,12 +242,13 @@ def warm_up(numeric: bool = True) -> float:
         False, 1e-3, np.full(n, -1.0), np.full(n, 1.0), np.ones(6), np.ones(2), np.ones(6),
         np.full(k, 0.1), np.full(n, 3.0),
     )  # fmt: skip
+    guard = np.r_[40.0, np.full(n, 2.85)]
     cfg = pack_gains(ControllerGains(), 1e-3)
     x = np.r_[z + 0.3, z]
     for mode in (0, ANALYSED):
         puma_tick(x, X.copy(order="F"), np.zeros(6), np.zeros(6), held, A, z.copy(), z.copy(),
                   J, np.zeros(6), X.copy(order="F"), pc, np.arange(n, dtype=np.int64), cfg,
-                  np.ones(k), np.zeros(0, np.int64), np.full(n, 100.0), jc, buf.ws, buf.sf,
+                  np.ones(k), np.zeros(0, np.int64), np.full(n, 100.0), jc, guard, buf.ws, buf.sf,
                   buf.grad, buf.djac, buf.t1, buf.out, mode)  # fmt: skip
     check_inputs(np.zeros(2 * n), np.zeros(6), np.zeros(6), np.eye(4, order="F"))
     if numeric:

@@ -36,6 +36,7 @@ from drake_singular.kernels import layout as L
 from drake_singular.kernels.buffers import TickBuffers, pack_gains
 from drake_singular.kernels.coupled import NUM_SF_COLS
 from drake_singular.kernels.joint_space import needs_joint_levels as _needs_joint_levels
+from drake_singular.kernels.joint_space import speed_bound_binds as _speed_bound_binds
 from drake_singular.kernels.numeric import NF_SIZE
 from drake_singular.kernels.numeric_tick import FALLBACK, FINITE, PP_SIZE
 from drake_singular.kernels.numeric_tick import numeric_tick as _numeric_tick
@@ -194,10 +195,14 @@ class CompiledNumericLaw(CompiledChangKhatibLaw):
         buf.sides_valid = not buf.fallback
 
     def needs_oracle(
-        self, buf: Any, q: Any, v: Any, J: Any, Jdotv: Any, V_d: Any, A_d: Any
+        self, buf: Any, q: Any, v: Any, J: Any, Jdotv: Any, V_d: Any, A_d: Any, plant: tuple
     ) -> bool:
-        """Whether this tick needs the numpy model and law (module docstring)."""
+        """Whether this tick needs the numpy model and law (module docstring); ``plant``:
+        the plant terms (A, b = C v, g = −τ_g), for the speed guard's check."""
         if buf.fallback:
+            return True
+        A, b, g = plant
+        if _speed_bound_binds(A, b, g, buf.tau_unclipped, v, self.guard):
             return True
         ne = self.excluded.shape[0]
         self.check_dirs[ne:] = buf.lost
@@ -206,7 +211,7 @@ class CompiledNumericLaw(CompiledChangKhatibLaw):
             _needs_joint_levels(
                 q, v, self.lo_edge, self.hi_edge, J, Jdotv, V_d, A_d, buf.task_error,
                 self.cat_gain, self.cat_max, self.kd_rows, self.check_dirs, self.check_meas,
-                self.check_eps, self.limit_fraction, self.speed_damping, self.guard,
+                self.check_eps, self.limit_fraction, self.speed_damping,
             )
         )  # fmt: skip
 

@@ -18,9 +18,14 @@ A⁻¹JᵀΛ), from the top:
 twist, acceleration and the error's catch-up speed) is scaled by one factor so that the joint
 rates it implies stay below ``fraction`` of every limit (:func:`speed_scale`), which keeps the
 task's direction (no joint is clipped alone). What the command does not show (the strategies'
-internal motions and catch-ups) is bounded by the speed guard: a joint faster than
-``fraction`` of its limit gets a joint task at the top, with the position limits
-(:func:`guard_weights`, :func:`guard_acceleration`).
+internal motions and catch-ups) is bounded by the speed guard, a bound on each joint's
+acceleration that falls to 0 as the joint nears its guard speed, halfway between
+``fraction``·limit and the limit (:func:`speed_bounds`): a joint the tick would
+accelerate beyond it gets the bound as a joint task at the top and the hierarchy is solved
+again below it, or, where that would cost much more than braking the joint with its own
+torque, that brake (:func:`speed_brake_torques`; the law's ``_speed_guarded``). The bound
+is continuous in the state and taken where the tick meets it, so the torque does not step
+where the guard starts to act.
 """
 
 from __future__ import annotations
@@ -36,6 +41,7 @@ import numpy as np
 from drake_singular.errors import ConfigurationError
 from drake_singular.laws.base import check_positive
 from drake_singular.laws.targets import blend_weight
+from drake_singular.opspace import mass_matrix_inverse
 
 __all__ = [
     "DEFAULT_LIMIT_BUFFER",
@@ -43,13 +49,14 @@ __all__ = [
     "JointLimits",
     "PostureTask",
     "VelocityLimits",
-    "guard_acceleration",
-    "guard_weights",
     "limit_task",
     "kept_rows_map",
     "limit_weights",
     "measure_rate_scale",
     "posture_acceleration",
+    "speed_bounds",
+    "speed_guard_speeds",
+    "speed_brake_torques",
     "speed_scale",
 ]
 
@@ -150,10 +157,10 @@ class VelocityLimits:
         damping: λ (m or rad) of the damped least-squares estimate of the joint rates a
             command implies, ``q̇ = J_rᵀ(J_r J_rᵀ + λ²I)⁻¹ v_r``: bounds the estimate where
             the kept rows are nearly singular.
-        kd: gain (1/s) of the speed guard (:func:`guard_weights`), the top-level joint
-            task ``q̈ᵢ = −k_d (q̇ᵢ − sign(q̇ᵢ)·fraction·limitᵢ)`` of a joint moving faster
-            than ``fraction`` of its limit, whatever asked for it (the strategies'
-            internal motions and catch-ups are not in the command the scaling sees).
+        kd: gain (1/s) of the speed guard (:func:`speed_bounds`): each joint's
+            acceleration is kept within ``k_d(±fraction·limitᵢ − q̇ᵢ)``, whatever asked
+            for it (the strategies' internal motions and catch-ups are not in the
+            command the scaling sees).
         guard: whether the speed guard acts (the scaling always does).
     """
 
@@ -224,25 +231,70 @@ def limit_weights(q: np.ndarray, limits: JointLimits) -> np.ndarray:
     return w
 
 
-def guard_weights(v: np.ndarray, limits: VelocityLimits) -> np.ndarray:
-    """Weight (0…1) of each joint's speed guard: 0 up to the cap ``fraction·limit``, 1 from
-    halfway between the cap and the limit on (from 5 % of the limit above the cap where
-    ``fraction`` is 1), C¹ between (the singularities' smoothstep)."""
-    cap = limits.fraction * limits.limits
-    w = np.zeros(v.shape[0])
-    for i in range(v.shape[0]):
-        over = abs(float(v[i])) - float(cap[i])
-        if over > 0.0:
-            band = 0.5 * max(float(limits.limits[i] - cap[i]), 0.1 * float(limits.limits[i]))
-            x = min(over / band, 1.0)
-            w[i] = x * x * (3.0 - 2.0 * x)
-    return w
+def speed_guard_speeds(limits: VelocityLimits) -> np.ndarray:
+    """Each joint's guard speed (rad/s), ``(1 + fraction)/2 · limit``: halfway between the
+    speed the command is scaled to and the limit."""
+    return 0.5 * (1.0 + limits.fraction) * limits.limits
 
 
-def guard_acceleration(v: np.ndarray, i: int, limits: VelocityLimits) -> float:
-    """q̈ᵢ (rad/s²) of joint i's speed guard: back to the cap at rate ``kd``."""
-    cap = float(limits.fraction * limits.limits[i])
-    return -limits.kd * (float(v[i]) - math.copysign(cap, float(v[i])))
+def speed_bounds(v: np.ndarray, limits: VelocityLimits) -> tuple[np.ndarray, np.ndarray]:
+    """(lower, upper) bounds (rad/s²) of each joint's acceleration under the speed guard.
+
+    Towards the guard speed (cap = (1 + ``fraction``)/2·limit, halfway between the speed
+    the command is scaled to and the limit, so that the guard does not act on a command
+    the scaling already bounds; margin x = cap − |q̇ᵢ| ≥ 0) the bound is
+    ``k_d(√(2·cap·x + x₀²) − x₀)``, x₀ = cap/10: the acceleration a joint can shed at the
+    jerk j = k_d²·cap by the time it reaches the cap (√(2 j x)), less x₀, which makes its
+    slope finite there (10 k_d). It is above the exponential approach k_d·x for x ≤ 1.8 cap,
+    so the guard binds only late; a joint above its cap is brought back at rate k_d
+    (bound k_d·x < 0). The lower bound is the same for −q̇ᵢ. The bounds are continuous in
+    q̇; where a tick's acceleration meets one, it falls at most at the jerk j."""
+    cap = speed_guard_speeds(limits)
+    x0 = 0.1 * cap
+
+    def bound(margin: np.ndarray) -> np.ndarray:
+        inside = limits.kd * (np.sqrt(2.0 * cap * np.maximum(margin, 0.0) + x0 * x0) - x0)
+        return np.where(margin >= 0.0, inside, limits.kd * margin)
+
+    return -bound(cap + v), bound(cap - v)
+
+
+def speed_brake_torques(
+    A: np.ndarray, b: np.ndarray, tau: np.ndarray, v: np.ndarray, limits: VelocityLimits
+) -> np.ndarray:
+    """The tick's torque ``tau`` (gravity excluded: A q̈ + b = τ) with each joint's
+    acceleration brought within its :func:`speed_bounds` by the joints' own torques.
+
+    A joint that ``tau`` accelerates beyond its bounds is brought onto the nearer one by
+    its own torque and those of the other joints so bound, the least change in the
+    metric of A (Δτ_K = ((A⁻¹)_KK)⁻¹ δ_K, δ the accelerations' excess): no task is asked
+    of the other joints, so the change is as well conditioned as A. A joint this pushes
+    past its own bound joins (at most n rounds). The change is 0 where a joint reaches
+    its bound, so the torque does not step when one starts or stops being bound.
+    Non-finite accelerations are left to the never-NaN fallback."""
+    lo, hi = speed_bounds(v, limits)
+    Ainv = mass_matrix_inverse(A)
+    qdd = Ainv @ (tau - b)
+    bound: list[int] = []
+    for _ in range(v.shape[0]):
+        new = [
+            i
+            for i in range(v.shape[0])
+            if i not in bound and np.isfinite(qdd[i]) and not lo[i] <= qdd[i] <= hi[i]
+        ]
+        if not new:
+            break
+        bound = sorted(bound + new)
+        K = np.array(bound)
+        delta = np.clip(qdd[K], lo[K], hi[K]) - qdd[K]
+        try:
+            force = np.linalg.solve(Ainv[np.ix_(K, K)], delta)
+        except np.linalg.LinAlgError:
+            break
+        tau = tau.copy()
+        tau[K] += force
+        qdd = Ainv @ (tau - b)
+    return tau
 
 
 def limit_task(

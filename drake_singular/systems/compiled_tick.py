@@ -187,7 +187,7 @@ class CompiledTick:
                    np.array(held).reshape(self._k, 3))  # fmt: skip
         plant_terms = (A, b, g, J, Jdotv, np.array(X_WE[:3, :3]), np.array(X_WE[:3, 3]))
         law.tick_into(buf, plant_terms, q, v, desired, **extra)
-        return bool(law.needs_oracle(buf, q, v, J, Jdotv, V_d, A_d))
+        return bool(law.needs_oracle(buf, q, v, J, Jdotv, V_d, A_d, (A, b, g)))
 
     def _calc_terms(self, context: Any, abstract_value: Any) -> None:
         holder = abstract_value.get_mutable_value()
