@@ -409,8 +409,10 @@ def _fade_type2(
 
 #: Where solving the hierarchy again below the joints the speed guard binds changes the
 #: torque by more than this many times the joints' own brake does (A⁻¹-norm), the torque
-#: fades to that brake, fully at twice it (smoothstep) ...
-GUARD_RESOLVE_RATIO = 2.0
+#: fades to that brake, fully at twice it (smoothstep). Measured: 1.4–4.1 at an over-reach,
+#: where the solution is right (it keeps the hand's orientation), 22–66 where a level below
+#: needs the bound joint and the solution spikes ...
+GUARD_RESOLVE_RATIO = 5.0
 #: ... a change within this fraction of the effort limits counting as cheap whatever the
 #: brake's (the brake of a joint that barely crosses its bound is ~0).
 GUARD_CHEAP_FRACTION = 0.1
@@ -445,7 +447,7 @@ def _speed_guarded(
     torque change exceeds :data:`GUARD_RESOLVE_RATIO` times that of the joints' own
     brake (:func:`~drake_singular.laws.joint_space.speed_brake_torques`, A⁻¹-norm; and
     :data:`GUARD_CHEAP_FRACTION` of the effort limits) the torque fades to the brake
-    (at the sweep's spikes the ratio was 22–66, at an over-reach 1.4–4). Every part is 0
+    (at the sweep's spikes the ratio was 22–66, at an over-reach 1.4–4.1). Every part is 0
     where a joint reaches its bound, so the torque does not step where the guard starts
     or stops acting."""
     lo, hi = speed_bounds(v, vel)
