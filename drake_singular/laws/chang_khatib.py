@@ -195,8 +195,12 @@ def singularity_torques(
     tau = _task_torques(terms, v, sings, weights, Fstar, strategy_tasks, config, joint)
     vel = config.velocity_limits
     if vel is not None and vel.guard:
-        tau = _speed_guarded(terms, v, sings, weights, Fstar, strategy_tasks, config, q_nominal,
-                             tau, vel, np.asarray(effort_limits, dtype=float))  # fmt: skip
+
+        def resolve(bound: dict[int, float]) -> np.ndarray:
+            joint = JointLevels(terms.q, v, config, q_nominal, bound)
+            return _task_torques(terms, v, sings, weights, Fstar, strategy_tasks, config, joint)
+
+        tau = _speed_guarded(terms, v, tau, vel, np.asarray(effort_limits, dtype=float), resolve)
     return finish_tick(
         tau + terms.g,
         terms.g,
@@ -424,19 +428,15 @@ GUARD_PHASE_FRACTION = 0.1
 def _speed_guarded(
     terms: OpSpaceTerms,
     v: np.ndarray,
-    sings: Sequence[Singularity],
-    weights: np.ndarray,
-    Fstar: np.ndarray,
-    strategy_tasks: dict[int, list[Task]],
-    config: StrategyConfig,
-    q_nominal: np.ndarray | None,
     tau: np.ndarray,
     vel: VelocityLimits,
     effort_limits: np.ndarray,
+    resolve: Callable[[dict[int, float]], np.ndarray],
 ) -> np.ndarray:
     """The tick's torque with each joint's acceleration within its speed bounds
     (:func:`~drake_singular.laws.joint_space.speed_bounds`; ``tau``: the tick's, gravity
-    excluded).
+    excluded; ``resolve(bound)``: the tick's torque with the joints of ``bound`` given
+    those accelerations at the top).
 
     A joint that ``tau`` accelerates beyond its bounds gets a joint task at the top, the
     nearer bound, and the hierarchy is solved again below it, until no further joint
@@ -453,10 +453,9 @@ def _speed_guarded(
     lo, hi = speed_bounds(v, vel)
     Ainv = mass_matrix_inverse(terms.A)
     tau0 = tau
-    qdd0 = Ainv @ (tau0 - terms.b)
+    qdd0 = qdd = Ainv @ (tau0 - terms.b)
     bound: dict[int, float] = {}
     for _ in range(v.shape[0]):
-        qdd = Ainv @ (tau - terms.b)
         new = {
             i: float(min(max(qdd[i], lo[i]), hi[i]))
             for i in range(v.shape[0])
@@ -465,21 +464,18 @@ def _speed_guarded(
         if not new:
             break
         bound.update(new)
-        joint = JointLevels(terms.q, v, config, q_nominal, bound)
-        tau = _task_torques(terms, v, sings, weights, Fstar, strategy_tasks, config, joint)
+        tau = resolve(bound)
+        qdd = Ainv @ (tau - terms.b)
     if not bound:
         return tau
-    brake = speed_brake_torques(terms.A, terms.b, tau0, v, vel)
+    brake = speed_brake_torques(terms.A, terms.b, tau0, v, vel, Ainv=Ainv)
     # The solution again below the bound joints, as far as the tick's acceleration exceeds
     # the bounds (it is not the tick's where a joint starts being bound and a level below
     # is least-squares; the brake is) ...
     scale = GUARD_PHASE_FRACTION * vel.kd * speed_guard_speeds(vel)
-    excess = max(
-        abs(float(np.clip(qdd0[i], lo[i], hi[i]) - qdd0[i])) / float(scale[i])
-        for i in bound
-        if np.isfinite(qdd0[i])
-    ) if any(np.isfinite(qdd0[i]) for i in bound) else 1.0  # fmt: skip
-    use = _smoothstep(excess)
+    over = [abs(float(np.clip(qdd0[i], lo[i], hi[i]) - qdd0[i])) / float(scale[i]) for i in bound]
+    finite = [x for x in over if math.isfinite(x)]
+    use = _smoothstep(max(finite) if finite else 1.0)
     # ... and cheap next to the brake (a change within a fraction of the limits is cheap)
     d_solve, d_brake = tau - tau0, brake - tau0
     floor = GUARD_CHEAP_FRACTION * effort_limits

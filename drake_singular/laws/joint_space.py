@@ -260,7 +260,13 @@ def speed_bounds(v: np.ndarray, limits: VelocityLimits) -> tuple[np.ndarray, np.
 
 
 def speed_brake_torques(
-    A: np.ndarray, b: np.ndarray, tau: np.ndarray, v: np.ndarray, limits: VelocityLimits
+    A: np.ndarray,
+    b: np.ndarray,
+    tau: np.ndarray,
+    v: np.ndarray,
+    limits: VelocityLimits,
+    *,
+    Ainv: np.ndarray | None = None,
 ) -> np.ndarray:
     """The tick's torque ``tau`` (gravity excluded: A q̈ + b = τ) with each joint's
     acceleration brought within its :func:`speed_bounds` by the joints' own torques.
@@ -271,9 +277,11 @@ def speed_brake_torques(
     of the other joints, so the change is as well conditioned as A. A joint this pushes
     past its own bound joins (at most n rounds). The change is 0 where a joint reaches
     its bound, so the torque does not step when one starts or stops being bound.
-    Non-finite accelerations are left to the never-NaN fallback."""
+    Non-finite accelerations are left to the never-NaN fallback. ``Ainv``: A⁻¹ if the
+    caller has it."""
     lo, hi = speed_bounds(v, limits)
-    Ainv = mass_matrix_inverse(A)
+    if Ainv is None:
+        Ainv = mass_matrix_inverse(A)
     qdd = Ainv @ (tau - b)
     bound: list[int] = []
     for _ in range(v.shape[0]):
