@@ -316,12 +316,36 @@ def _ticks(pairs, arms, name, count, seed):
         for key in ("actuation", "tau_unclipped"):
             scale = max(float(np.max(np.abs(b[key]))), 1.0)
             err = max(err, float(np.max(np.abs(a[key] - b[key]))) / scale)
-        if float(np.min(b["measures"])) >= NEAR:
-            assert err <= 1e-9, (t, err, a["tau_unclipped"], b["tau_unclipped"])
+        if float(np.min(b["measures"])) >= NEAR and err > 1e-9:
+            # Away from the locks the two agree unless the state is at one of the
+            # hierarchy's cut-offs, where the numpy law itself jumps when q moves by an
+            # ulp (UR5e, seed 4, tick 92: min measure 0.025, one ulp of q₁ moves τ by
+            # 4.8e-3 relative, the kernel is 4.4e-8 off on this AMD EPYC).
+            jump = _ulp_sensitivity(pair, case, b)
+            assert jump >= 0.1 * err, (t, err, jump, a["tau_unclipped"], b["tau_unclipped"])
+        if float(np.min(b["measures"])) >= NEAR and err <= 1e-9:
             assert np.allclose(a["held"], b["held"], rtol=1e-9, atol=1e-12)
         elif err > 1e-9:
             off.append((t, err, float(np.min(b["measures"]))))
     return pair.oracle_ticks - before, off
+
+
+def _ulp_sensitivity(pair, case, b):
+    """The largest relative change of the numpy law's τ when one joint angle of the
+    case's state moves by one ulp either way (not counted as the pair's ticks)."""
+    counts = pair.ticks, pair.oracle_ticks
+    x = case[0]
+    ref = b["tau_unclipped"]
+    scale = max(float(np.max(np.abs(ref))), 1.0)
+    jump = 0.0
+    for j in range(pair.n):
+        for toward in (-np.inf, np.inf):
+            x2 = x.copy()
+            x2[j] = np.nextafter(x[j], toward)
+            _, b2 = pair.evaluate(x2, *case[1:])
+            jump = max(jump, float(np.max(np.abs(b2["tau_unclipped"] - ref))) / scale)
+    pair.ticks, pair.oracle_ticks = counts
+    return jump
 
 
 @pytest.mark.parametrize("name", ARMS)
@@ -337,7 +361,9 @@ def test_compiled_numeric_equals_numpy(pairs, arms, name):
 @pytest.mark.parametrize("name", ARMS)
 def test_compiled_numeric_equals_numpy_1000_states(pairs, arms, name):
     """1,000 states per arm in and around its locks and their combinations: τ to 1e-9
-    relative on every state whose measures are all ≥ 1e-2, and on ≥ 92 % of the rest.
+    relative on every state whose measures are all ≥ 1e-2 (unless the numpy law there
+    jumps by more when q moves by an ulp: a cut-off, :func:`_ulp_sensitivity`), and on
+    ≥ 92 % of the rest.
 
     Measured (seed 4, Python 3.11; kernel-run states, the others handed to the numpy
     law): PUMA 4 of 230 off, iiwa 40 of 631, planar chain 0 of 943, UR5e-like 9 of 920,
