@@ -23,6 +23,7 @@ from drake_singular.laws.joint_space import (
     kept_rows_map,
     limit_weights,
     measure_rate_scale,
+    soft_ratio,
     speed_bounds,
     speed_brake_torques,
     speed_guard_speeds,
@@ -216,16 +217,46 @@ def test_speed_scale_keeps_the_joint_rates_within_the_limits(puma):
         J = puma.J(q)
         V = rng.standard_normal(6) * rng.uniform(0.1, 5.0)
         s = speed_scale(J, V, [], lim)
-        qdot = J.T @ np.linalg.solve(J @ J.T + 1e-6 * np.eye(6), s * V)
-        assert np.max(np.abs(qdot)) <= 0.9 * 3.0 * (1 + 1e-9)  # rad/s
-        if s < 1.0:
+        dls = J.T @ np.linalg.solve(J @ J.T + 1e-6 * np.eye(6), V)
+        rho = np.max(np.abs(dls)) / 3.0  # the unscaled rates' ratio to the limit
+        qdot = s * dls
+        assert np.max(np.abs(qdot)) < 2.85  # rad/s: below the guard speed, always
+        if rho <= 0.9:
+            assert s == 1.0  # within fraction·limit: the command is not touched
+        else:
             scaled += 1
-            assert np.max(np.abs(qdot)) == pytest.approx(2.7, rel=1e-9)  # the largest s
-        # the compiled check computes the same ratio
+            # the largest rate is the soft ratio of the unscaled one: 0.9 at the knee
+            # with slope 1, then towards 0.95 (the guard speeds, (1 + fraction)/2)
+            k = soft_ratio(rho, 0.9, 0.95)
+            assert np.max(np.abs(qdot)) == pytest.approx(3.0 * k, rel=1e-9)
+            assert 0.9 * 3.0 < np.max(np.abs(qdot)) < 0.95 * 3.0
+        # the compiled check flags exactly the ticks the scaling changes
         r = command_speed_ratio(np.asfortranarray(J), V, np.zeros((0, 6)), np.zeros(0),
                                 np.full(6, 2.7), 1e-3)  # fmt: skip
-        assert (1.0 if r <= 1.0 else 1.0 / r) == pytest.approx(s, rel=1e-10)
+        assert (r > 1.0) == (s < 1.0)
+        assert r == pytest.approx(rho / 0.9, rel=1e-10)
     assert scaled > 20
+
+
+def test_soft_ratio_is_c1_at_the_knee_and_bounded():
+    k, c = 0.9, 0.95
+    assert soft_ratio(0.5, k, c) == 0.5
+    assert soft_ratio(k, k, c) == k
+    h = 1e-7
+    slope_right = (soft_ratio(k + h, k, c) - k) / h
+    assert slope_right == pytest.approx(1.0, abs=1e-5)  # C¹: no kink where scaling starts
+    rho = np.linspace(k, 50.0, 2000)
+    out = np.array([soft_ratio(x, k, c) for x in rho])
+    assert np.all(np.diff(out) > 0.0) and np.all(out < c)  # increasing, below the ceiling
+    assert soft_ratio(1e9, k, c) == pytest.approx(c, abs=1e-9)
+    assert soft_ratio(2.0, 0.9, 0.9) == 0.9  # knee = ceiling: a hard clip
+    # the speed scale it gives is continuous with a continuous slope in the command
+    J = np.eye(6)
+    lim = VelocityLimits(np.full(6, 1.0), fraction=0.9, damping=1e-9)
+    speeds = np.linspace(0.85, 0.95, 401)
+    scale = np.array([speed_scale(J, np.r_[x, 0, 0, 0, 0, 0], [], lim) for x in speeds])
+    slope = np.diff(scale) / np.diff(speeds)
+    assert np.max(np.abs(np.diff(slope))) < 0.05  # largest change of slope between steps
 
 
 def test_measure_rate_scale():

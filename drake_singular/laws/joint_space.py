@@ -15,9 +15,10 @@ A⁻¹JᵀΛ), from the top:
    what the levels above leave (joint damping when it is off).
 
 **Joint velocity limits** (:class:`VelocityLimits`): the commanded task motion (feedforward
-twist, acceleration and the error's catch-up speed) is scaled by one factor so that the joint
-rates it implies stay below ``fraction`` of every limit (:func:`speed_scale`), which keeps the
-task's direction (no joint is clipped alone). What the command does not show (the strategies'
+twist, acceleration and the error's catch-up speed) is scaled by one factor once the joint
+rates it implies pass ``fraction`` of a limit, C¹ there, so that they approach the guard
+speeds below and never reach them (:func:`speed_scale`), which keeps the task's direction (no
+joint is clipped alone). What the command does not show (the strategies'
 internal motions and catch-ups) is bounded by the speed guard, a bound on each joint's
 acceleration that falls to 0 as the joint nears its guard speed, halfway between
 ``fraction``·limit and the limit (:func:`speed_bounds`): a joint the tick would
@@ -53,6 +54,7 @@ __all__ = [
     "kept_rows_map",
     "limit_weights",
     "measure_rate_scale",
+    "soft_ratio",
     "posture_acceleration",
     "speed_bounds",
     "speed_guard_speeds",
@@ -152,8 +154,10 @@ class VelocityLimits:
 
     Attributes:
         limits: |q̇ᵢ| limits (rad/s) in generalized-velocity order (inf: none).
-        fraction: the commanded joint rates are kept below this fraction of the limits,
-            leaving the rest to the tracking transients (0 < fraction ≤ 1).
+        fraction: the command is not scaled while the joint rates it implies are within
+            this fraction of the limits; beyond, they approach the guard speeds
+            (1 + fraction)/2·limit smoothly (:func:`speed_scale`), leaving the rest to the
+            tracking transients (0 < fraction ≤ 1).
         damping: λ (m or rad) of the damped least-squares estimate of the joint rates a
             command implies, ``q̇ = J_rᵀ(J_r J_rᵀ + λ²I)⁻¹ v_r``: bounds the estimate where
             the kept rows are nearly singular.
@@ -369,9 +373,14 @@ def speed_scale(
     limits: VelocityLimits,
     weights: Sequence[float] | None = None,
 ) -> float:
-    """The factor s ∈ (0, 1] of the commanded task speed: 1 if the joint rates the command
-    ``V_command`` (``[ω; v]``, rad/s and m/s, in W) implies are within ``fraction`` of the
-    limits, else the largest s that keeps them there.
+    """The factor s ∈ (0, 1] of the commanded task speed: 1 while the joint rates the
+    command ``V_command`` (``[ω; v]``, rad/s and m/s, in W) implies are within ``fraction``
+    of the limits; beyond, their largest ratio ρ to the limits is mapped to
+    :func:`soft_ratio` (ρ up to ``fraction``, then C¹ towards the speed guard's
+    (1 + fraction)/2, :func:`speed_guard_speeds`), so the scaled rates stay below what the
+    guard allows and the scale's slope grows from 0. (A hard clip at ``fraction``,
+    s = fraction/ρ, stopped the command's growth within one tick: a step of 5–7 % of a
+    limit in the torques of fast elbow exits.)
 
     The rates are the damped least-squares solution ``q̇ = J_rᵀ(J_r J_rᵀ + λ²I)⁻¹ W V`` on
     the rows the law keeps, ``J_r = W J`` (:func:`kept_rows_map`): ``removed`` are the
@@ -384,10 +393,20 @@ def speed_scale(
     Jr = P @ J
     M = Jr @ Jr.T + (limits.damping**2) * np.eye(6)
     qdot = Jr.T @ np.linalg.solve(M, P @ V_command)
-    ratio = float(np.max(np.abs(qdot) / (limits.fraction * limits.limits)))
-    if not (ratio > 1.0):  # also for NaN: the command is not scaled by garbage
+    ratio = float(np.max(np.abs(qdot) / limits.limits))
+    if not (ratio > limits.fraction):  # also for NaN: the command is not scaled by garbage
         return 1.0
-    return 1.0 / ratio
+    return soft_ratio(ratio, limits.fraction, 0.5 * (1.0 + limits.fraction)) / ratio
+
+
+def soft_ratio(ratio: float, knee: float, ceiling: float) -> float:
+    """ρ up to ``knee``; beyond, c − w²/(ρ − k + w) with c = ``ceiling``, w = c − k: C¹ at
+    ρ = k (value k, slope 1), increasing, below c for every ρ and → c as ρ → ∞
+    (c = k: min(ρ, k))."""
+    if not ratio > knee:
+        return ratio
+    w = ceiling - knee
+    return ceiling - w * w / (ratio - knee + w)
 
 
 def measure_rate_scale(gradient: np.ndarray, rate: float, limits: VelocityLimits) -> float:
