@@ -376,6 +376,93 @@ def test_speed_guard_takes_the_bound_where_the_tick_reaches_it(iiwa):
     assert steps[switch] <= 1.05 * max(steps[switch - 1], steps[switch + 1])
 
 
+def test_speed_guard_phases_in_a_second_joint_while_the_first_is_bound(iiwa):
+    """Swept through the speed where a second joint (q6) reaches its bound while q7 is
+    held on its own, both stay within their bounds, q7 on it, and the torque does not
+    step where q6 enters (each bound joint enters by its own phase; the 6-D task below
+    the two is least-squares on the iiwa's five other joints)."""
+    plant, frame = iiwa
+    limits = [100.0] * 5 + [2.0, 2.0]  # q6, q7 guard speeds 1.9 rad/s
+    vel = VelocityLimits(limits, kd=5.0)
+    guarded = StrategyConfig(velocity_limits=vel)
+    q = np.array([0.3, 0.5, 0.2, -1.8, 0.1, 0.85, 0.2])
+    terms, _ = _terms(plant, frame, q, np.zeros(7))
+    V_d = 2.2 * terms.J[:, 6] + 1.5 * terms.J[:, 5]  # turn q7 at 2.2 rad/s, q6 at 1.5
+    speeds = np.linspace(1.2, 1.5, 301)
+    taus, q6_bound = [], []
+    for v6 in speeds:
+        v = np.r_[np.zeros(5), v6, 1.55]  # q7 past the speed where its bound binds
+        g, t = _law_tick(plant, frame, q, v, guarded, V_d=V_d)
+        u, _ = _law_tick(
+            plant,
+            frame,
+            q,
+            v,
+            StrategyConfig(velocity_limits=VelocityLimits(limits, kd=5.0, guard=False)),
+            V_d=V_d,
+        )
+        a_u = np.linalg.solve(t.A, u.tau - t.g - t.b)
+        a_g = np.linalg.solve(t.A, g.tau - t.g - t.b)
+        lo, hi = speed_bounds(v, vel)
+        assert a_u[6] > hi[6] + 0.1 * 5.0 * 1.9  # q7 fully phased in all along
+        assert a_g[6] == pytest.approx(hi[6], abs=1e-7)  # and held on its bound
+        assert np.all(a_g <= hi + 1e-7) and np.all(a_g >= lo - 1e-7)  # rad/s²
+        taus.append(g.tau)
+        q6_bound.append(a_u[5] > hi[5])
+    switch = int(np.argmin(q6_bound)) - 1  # the last speed where q6 crosses its bound
+    assert q6_bound[0] and not q6_bound[-1] and 0 < switch < len(speeds) - 2
+    steps = np.abs(np.diff(np.array(taus), axis=0)).max(axis=1)  # N·m per 1 mrad/s
+    assert steps[switch] <= 1.05 * max(steps[switch - 1], steps[switch + 1])
+
+
+def test_speed_guard_second_joint_in_a_wrist_turn_does_not_step():
+    """Closed loop, a sweep turn near the wrist lock (wrist_random, sample 11, posture
+    down) in which q6 reaches its guard speed and q4 follows three ticks later: when the
+    guard solved the hierarchy again with both at the top from the tick q4 crossed, its
+    torque stepped by 5.7 % of q4's limit; phased in joint by joint, it stays within
+    the sweep's 5 %, and the speed within the limits."""
+    from drake_singular.experiments.sweep.sampling import expand_cases
+    from drake_singular.experiments.sweep.spec import load_sweep_spec
+    from drake_singular.scenarios.run import run_scenario
+
+    spec = load_sweep_spec("puma_space")
+    case = next(
+        c
+        for c in expand_cases(spec, controllers=["singularity"])
+        if c.params["family"] == "wrist_random"
+        and c.params["sample"] == 11
+        and c.params["posture"] == "down"
+    )
+    m = run_scenario(case.scenario).metrics
+    assert m["max_torque_step_ratio"] <= 0.05
+    assert m["max_joint_speed_rad_s"] <= 2.86  # rad/s: the guard speed (2.85) and a tick
+
+
+def test_speed_guard_below_a_bound_elbow_has_no_spike():
+    """Closed loop, a sweep over-reach (elbow_overreach, sample 18, posture up) that
+    brings q3 to its speed bound while the elbow's measure task, which only q3 moves,
+    is on: solved below the bound q3 that task's mobility is rounding (1e-17) and its
+    exact inverse gave 1e18 N·m, a tick at the torque limits on every joint (a step of
+    140 % of a limit). Pseudo-inverted below a joint level, the largest step is the
+    elbow's own braking (about a third of a limit), and the hand's path orthogonal to
+    the lock stays within 4 mm."""
+    from drake_singular.experiments.sweep.sampling import expand_cases
+    from drake_singular.experiments.sweep.spec import load_sweep_spec
+    from drake_singular.scenarios.run import run_scenario
+
+    spec = load_sweep_spec("puma_space")
+    case = next(
+        c
+        for c in expand_cases(spec, controllers=["singularity"])
+        if c.params["family"] == "elbow_overreach"
+        and c.params["sample"] == 18
+        and c.params["posture"] == "up"
+    )
+    m = run_scenario(case.scenario).metrics
+    assert m["max_torque_step_ratio"] <= 0.5
+    assert m["max_orthogonal_error_m"] <= 4e-3
+
+
 def test_speed_guard_bounds_a_fast_turn_about_the_wrists_lost_axis():
     """Closed loop, the sweep's first fast turn about the wrist's lost axis (1.1 rad/s
     from the exact lock): its catch-up drove q4 and q6 to 6.8 rad/s; with the guard

@@ -439,51 +439,68 @@ def _speed_guarded(
     those accelerations at the top).
 
     A joint that ``tau`` accelerates beyond its bounds gets a joint task at the top, the
-    nearer bound, and the hierarchy is solved again below it, until no further joint
-    crosses its bound (at most n rounds): the task keeps what the other joints can give
-    (braking the elbow alone at an over-reach turned the hand by 22 mrad; solved below
-    it, 1.6). Where the task below needs the bound joints (the elbow's measure below a
-    bound q3), that solution asks the others for torques at their limits, so where its
-    torque change exceeds :data:`GUARD_RESOLVE_RATIO` times that of the joints' own
-    brake (:func:`~drake_singular.laws.joint_space.speed_brake_torques`, A⁻¹-norm; and
-    :data:`GUARD_CHEAP_FRACTION` of the effort limits) the torque fades to the brake
-    (at the sweep's spikes the ratio was 22–66, at an over-reach 1.4–4.1). Every part is 0
-    where a joint reaches its bound, so the torque does not step where the guard starts
-    or stops acting."""
+    nearer bound, and the hierarchy is solved again below it: the task keeps what the
+    other joints can give (braking the elbow alone at an over-reach turned the hand by
+    22 mrad; solved below it, 1.6). That solution is not the tick's where a joint starts
+    being bound if a level below is least-squares, so each crossing joint i is phased in
+    by pᵢ = smoothstep(its excess acceleration / (:data:`GUARD_PHASE_FRACTION` k_d c)):
+    the torque is Σ_S w_S τ_S over the subsets S of the crossing joints, w_S = Π_{i∈S} pᵢ
+    Π_{i∉S} (1 − pᵢ), τ_S the solution below S with every joint it still leaves beyond
+    its bounds (those of S's complement, or pushed over by S) braked by the joints' own
+    torques (:func:`~drake_singular.laws.joint_space.speed_brake_torques`, continuous
+    where a joint reaches its bound). So a second joint reaching its bound while the
+    first is in (a wrist turn's q4 after q6) enters by its own phase: one solution with
+    both at the top, switched in at once, stepped the torque 5.7 % of a limit. Where the
+    task below needs the bound joints (the elbow's measure below a bound q3), a solution
+    asks the others for torques at their limits, so where its torque change exceeds
+    :data:`GUARD_RESOLVE_RATIO` times that of the brake alone (A⁻¹-norm; and
+    :data:`GUARD_CHEAP_FRACTION` of the effort limits) it fades to the brake (at the
+    sweep's spikes the ratio was 22–66, at an over-reach 1.4–4.1). Only the subsets of
+    the joints still phasing in (0 < pᵢ < 1) differ in weight, one or two joints at a
+    time. Every part is 0 where a joint reaches its bound, so the torque does not step
+    where the guard starts or stops acting."""
     lo, hi = speed_bounds(v, vel)
     Ainv = mass_matrix_inverse(terms.A)
-    tau0 = tau
-    qdd0 = qdd = Ainv @ (tau0 - terms.b)
-    bound: dict[int, float] = {}
-    for _ in range(v.shape[0]):
-        new = {
-            i: float(min(max(qdd[i], lo[i]), hi[i]))
-            for i in range(v.shape[0])
-            if i not in bound and np.isfinite(qdd[i]) and not lo[i] <= qdd[i] <= hi[i]
-        }
-        if not new:
-            break
-        bound.update(new)
-        tau = resolve(bound)
-        qdd = Ainv @ (tau - terms.b)
-    if not bound:
+    qdd0 = Ainv @ (tau - terms.b)
+    crossing = [
+        i for i in range(v.shape[0]) if np.isfinite(qdd0[i]) and not lo[i] <= qdd0[i] <= hi[i]
+    ]
+    if not crossing:
         return tau
-    brake = speed_brake_torques(terms.A, terms.b, tau0, v, vel, Ainv=Ainv)
-    # The solution again below the bound joints, as far as the tick's acceleration exceeds
-    # the bounds (it is not the tick's where a joint starts being bound and a level below
-    # is least-squares; the brake is) ...
+    target = {i: float(min(max(qdd0[i], lo[i]), hi[i])) for i in crossing}
     scale = GUARD_PHASE_FRACTION * vel.kd * speed_guard_speeds(vel)
-    over = [abs(float(np.clip(qdd0[i], lo[i], hi[i]) - qdd0[i])) / float(scale[i]) for i in bound]
-    finite = [x for x in over if math.isfinite(x)]
-    use = _smoothstep(max(finite) if finite else 1.0)
-    # ... and cheap next to the brake (a change within a fraction of the limits is cheap)
-    d_solve, d_brake = tau - tau0, brake - tau0
+    phase = {}
+    for i in crossing:
+        x = abs(target[i] - float(qdd0[i])) / float(scale[i])
+        phase[i] = _smoothstep(x) if math.isfinite(x) else 1.0
+    brake = speed_brake_torques(terms.A, terms.b, tau, v, vel, Ainv=Ainv)
+    d_brake = brake - tau
     floor = GUARD_CHEAP_FRACTION * effort_limits
     n_ref = max(float(d_brake @ Ainv @ d_brake), float(floor @ Ainv @ floor))
-    if n_ref > 0.0:
-        ratio = math.sqrt(max(float(d_solve @ Ainv @ d_solve), 0.0) / n_ref)
-        use *= 1.0 - _smoothstep((ratio - GUARD_RESOLVE_RATIO) / GUARD_RESOLVE_RATIO)
-    return brake + use * (tau - brake)
+    full = [i for i in crossing if phase[i] >= 1.0]
+    moving = [i for i in crossing if 0.0 < phase[i] < 1.0]
+    out = np.zeros_like(tau)
+    for r in range(len(moving) + 1):
+        for extra in itertools.combinations(moving, r):
+            S = sorted(full + list(extra))
+            w = 1.0
+            for i in moving:
+                w *= phase[i] if i in extra else 1.0 - phase[i]
+            if not S:
+                out += w * brake
+                continue
+            solved = resolve({i: target[i] for i in S})
+            use = 1.0
+            if n_ref > 0.0:  # judged before the brake below, which would hide a spike
+                d_solve = solved - tau
+                ratio = math.sqrt(max(float(d_solve @ Ainv @ d_solve), 0.0) / n_ref)
+                use = 1.0 - _smoothstep((ratio - GUARD_RESOLVE_RATIO) / GUARD_RESOLVE_RATIO)
+            if use > 0.0:
+                solved = speed_brake_torques(terms.A, terms.b, solved, v, vel, Ainv=Ainv)
+                out += w * (brake + use * (solved - brake))
+            else:
+                out += w * brake
+    return out
 
 
 def _smoothstep(x: float) -> float:
@@ -551,11 +568,22 @@ def _blended_torques(
                 if top:
                     # Below a joint level the task may lose a direction: never the exact
                     # inverse, and position before orientation, so what the held joints
-                    # cost the task is orientation first.
-                    tasks = top + _position_first(tasks[0], n_rot) + tasks[1:]
+                    # cost the task is orientation first. The strategies' levels too: the
+                    # elbow's measure moves only q3, so below a bound q3 its mobility is
+                    # rounding (1e-17), and Cholesky of it gave 1e18 N·m.
+                    below = [_pseudo_inverted(t) for t in tasks[1:]]
+                    tasks = top + _position_first(tasks[0], n_rot) + below
                 tasks.append(bottom)
                 tau += wS * prioritized_torques(A, b, tasks, Ainv=Ainv)
     return tau
+
+
+def _pseudo_inverted(task: Task) -> Task:
+    """``task`` with its mobility pseudo-inverted (rcond at least 1e-10, as
+    :func:`_position_first`'s levels), not inverted exactly."""
+    if task.rcond >= 1e-10:
+        return task
+    return dataclasses.replace(task, rcond=1e-10)
 
 
 def _position_first(task: Task, n_rot: int) -> list[Task]:
