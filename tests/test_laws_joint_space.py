@@ -415,12 +415,9 @@ def test_speed_guard_phases_in_a_second_joint_while_the_first_is_bound(iiwa):
     assert steps[switch] <= 1.05 * max(steps[switch - 1], steps[switch + 1])
 
 
-def test_speed_guard_second_joint_in_a_wrist_turn_does_not_step():
-    """Closed loop, a sweep turn near the wrist lock (wrist_random, sample 11, posture
-    down) in which q6 reaches its guard speed and q4 follows three ticks later: when the
-    guard solved the hierarchy again with both at the top from the tick q4 crossed, its
-    torque stepped by 5.7 % of q4's limit; phased in joint by joint, it stays within
-    the sweep's 5 %, and the speed within the limits."""
+def _sweep_case_metrics(family, **params):
+    """The closed-loop metrics of our controller on the first puma_space case of
+    ``family`` whose parameters match ``params``."""
     from drake_singular.experiments.sweep.sampling import expand_cases
     from drake_singular.experiments.sweep.spec import load_sweep_spec
     from drake_singular.scenarios.run import run_scenario
@@ -429,11 +426,18 @@ def test_speed_guard_second_joint_in_a_wrist_turn_does_not_step():
     case = next(
         c
         for c in expand_cases(spec, controllers=["singularity"])
-        if c.params["family"] == "wrist_random"
-        and c.params["sample"] == 11
-        and c.params["posture"] == "down"
+        if c.params["family"] == family and all(c.params[k] == v for k, v in params.items())
     )
-    m = run_scenario(case.scenario).metrics
+    return run_scenario(case.scenario).metrics
+
+
+def test_speed_guard_second_joint_in_a_wrist_turn_does_not_step():
+    """Closed loop, a sweep turn near the wrist lock (wrist_random, sample 11, posture
+    down) in which q6 reaches its guard speed and q4 follows three ticks later: when the
+    guard solved the hierarchy again with both at the top from the tick q4 crossed, its
+    torque stepped by 5.7 % of q4's limit; phased in joint by joint, it stays within
+    the sweep's 5 %, and the speed within the limits."""
+    m = _sweep_case_metrics("wrist_random", sample=11, posture="down")
     assert m["max_torque_step_ratio"] <= 0.05
     assert m["max_joint_speed_rad_s"] <= 2.86  # rad/s: the guard speed (2.85) and a tick
 
@@ -446,19 +450,7 @@ def test_speed_guard_below_a_bound_elbow_has_no_spike():
     140 % of a limit). Pseudo-inverted below a joint level, the largest step is the
     elbow's own braking (about a third of a limit), and the hand's path orthogonal to
     the lock stays within 4 mm."""
-    from drake_singular.experiments.sweep.sampling import expand_cases
-    from drake_singular.experiments.sweep.spec import load_sweep_spec
-    from drake_singular.scenarios.run import run_scenario
-
-    spec = load_sweep_spec("puma_space")
-    case = next(
-        c
-        for c in expand_cases(spec, controllers=["singularity"])
-        if c.params["family"] == "elbow_overreach"
-        and c.params["sample"] == 18
-        and c.params["posture"] == "up"
-    )
-    m = run_scenario(case.scenario).metrics
+    m = _sweep_case_metrics("elbow_overreach", sample=18, posture="up")
     assert m["max_torque_step_ratio"] <= 0.5
     assert m["max_orthogonal_error_m"] <= 4e-3
 
@@ -467,17 +459,7 @@ def test_speed_guard_bounds_a_fast_turn_about_the_wrists_lost_axis():
     """Closed loop, the sweep's first fast turn about the wrist's lost axis (1.1 rad/s
     from the exact lock): its catch-up drove q4 and q6 to 6.8 rad/s; with the guard
     every joint stays within its 3 rad/s limit, and the position within 2 mm."""
-    from drake_singular.experiments.sweep.sampling import expand_cases
-    from drake_singular.experiments.sweep.spec import load_sweep_spec
-    from drake_singular.scenarios.run import run_scenario
-
-    spec = load_sweep_spec("puma_space")
-    case = next(
-        c
-        for c in expand_cases(spec, controllers=["singularity"])
-        if c.params["family"] == "wrist_about_fast" and c.params["posture"] == "up"
-    )
-    m = run_scenario(case.scenario).metrics
+    m = _sweep_case_metrics("wrist_about_fast", posture="up")
     assert m["max_joint_speed_rad_s"] <= 3.0
     assert m["max_orthogonal_error_m"] <= 2e-3 and m["max_position_error_m"] <= 2e-3
 
