@@ -268,6 +268,35 @@ def test_measure_rate_scale():
     assert measure_rate_scale(np.zeros(2), 5.0, lim) == 1.0
 
 
+def test_measure_rate_scale_is_soft_and_the_kernels_agree():
+    """Beyond ``fraction``·limit the Type 1 rate's joint rates approach the guard speeds
+    C¹ (as the command's, :func:`soft_ratio`), not a clip at ``fraction``·limit; the
+    numeric kernels' bound (``coupled.rate_limited``) gives the same bits."""
+    from drake_singular.kernels.coupled import CFG_RATE_LIMITS, rate_limited
+
+    limits = np.array([1.0, 2.0, 1.5])
+    lim = VelocityLimits(limits, fraction=0.9)
+    grad = np.array([0.5, 0.2, -0.1])
+    g2 = float(grad @ grad)
+    rates = np.linspace(0.4, 0.8, 4001)  # s per second; the knee is at 0.54
+    out = []
+    cfg = np.r_[np.zeros(CFG_RATE_LIMITS), limits, 0.9]
+    for r in rates:
+        k = measure_rate_scale(grad, r, lim)
+        rho = float(np.max(r * np.abs(grad) / g2 / limits))  # unscaled, to the limit
+        if rho <= 0.9:
+            assert k == 1.0
+        else:
+            assert k * rho == pytest.approx(soft_ratio(rho, 0.9, 0.95), rel=1e-12)
+            assert 0.9 < k * rho < 0.95  # between fraction·limit and the guard speed
+        acc = 3.0 * r
+        sd, sdd = rate_limited(grad, r, acc, cfg)
+        assert sd == k * r and sdd == k * k * acc  # bit for bit
+        out.append(k * r)
+    slope = np.diff(out) / np.diff(rates)
+    assert np.max(np.abs(np.diff(slope))) < 0.01  # no kink (a clip: 1 in one step)
+
+
 # -- the levels in the law --------------------------------------------------------------------
 
 

@@ -11,8 +11,8 @@ measure's rate. These mirror the numpy law's branches for them
 - ``sf`` may have more columns than ``layout.SF_COLS``: :data:`SF_HASCOUP` / :data:`SF_COUP`
   (the coupling, W, 1/m) and :data:`SF_HASHOLD` (the hold_jacobian is in the caller's
   ``djac``); an sf of ``SF_COLS`` columns (the analytic PUMA model) has neither;
-- ``cfg`` may have more entries than ``layout.CFG_SIZE``: the joints' fraction·limit
-  (rad/s) the Type 1 rates are bounded by; absent: no bound.
+- ``cfg`` may have more entries than ``layout.CFG_SIZE``: the joints' velocity limits
+  (rad/s) and the fraction beyond which the Type 1 rates are scaled; absent: no bound.
 """
 
 import math
@@ -35,7 +35,7 @@ SF_HASCOUP = SF_COLS  # 1 if SF_COUP holds a coupling
 SF_COUP = SF_COLS + 1  # 3 columns: coupling k (W, 1/m for a rotational direction)
 SF_HASHOLD = SF_COLS + 4  # 1 if the direction has a hold_jacobian (Type 2)
 NUM_SF_COLS = SF_COLS + 5
-CFG_RATE_LIMITS = CFG_SIZE  # n entries: fraction·limit (rad/s) per joint, if present
+CFG_RATE_LIMITS = CFG_SIZE  # n + 1 entries, if present: the limits (rad/s), fraction
 
 
 @njit(cache=True, error_model="numpy")
@@ -83,9 +83,9 @@ def type2_induced(sf, i, J, v):
 @njit(cache=True, error_model="numpy")
 def rate_limited(gradient, sd_d, sdd_d, cfg):
     """(ṡ_d, s̈_d) scaled by laws.joint_space.measure_rate_scale when ``cfg`` carries the
-    velocity limits (k ṡ_d, k² s̈_d, k ≤ 1), else unchanged."""
+    velocity limits and their fraction (k ṡ_d, k² s̈_d, k ≤ 1), else unchanged."""
     n = gradient.shape[0]
-    if cfg.shape[0] < CFG_RATE_LIMITS + n:
+    if cfg.shape[0] < CFG_RATE_LIMITS + n + 1:
         return sd_d, sdd_d
     g = np.ascontiguousarray(gradient)
     g2 = np.dot(g, g)
@@ -94,8 +94,12 @@ def rate_limited(gradient, sd_d, sdd_d, cfg):
     ratio = -np.inf
     for j in range(n):
         ratio = max(ratio, (abs(sd_d) * abs(g[j]) / g2) / cfg[CFG_RATE_LIMITS + j])
-    if ratio > 1.0:
-        k = 1.0 / ratio
+    knee = cfg[CFG_RATE_LIMITS + n]
+    if ratio > knee:
+        # laws.joint_space.soft_ratio towards the guard speeds, (1 + fraction)/2
+        ceiling = 0.5 * (1.0 + knee)
+        w = ceiling - knee
+        k = (ceiling - w * w / (ratio - knee + w)) / ratio
         return k * sd_d, k * k * sdd_d
     return sd_d, sdd_d
 

@@ -113,10 +113,11 @@ class CompiledNumericLaw(CompiledChangKhatibLaw):
         vel = cfg.velocity_limits
         self.limits = np.array(self.effort_limits, dtype=float)
         self.n, self.k = self.limits.shape[0], len(names)
-        cfg_arr = np.zeros(base + (0 if vel is None else self.n))
+        cfg_arr = np.zeros(base + (0 if vel is None else self.n + 1))
         cfg_arr[:base] = pack_gains(cfg.gains, cfg.dt)
         if vel is not None:  # the Type 1 rates' bound (measure_rate_scale)
-            cfg_arr[base:] = vel.fraction * vel.limits
+            cfg_arr[base : base + self.n] = vel.limits
+            cfg_arr[base + self.n] = vel.fraction
         self.cfg = cfg_arr
         self.postures = np.array([float(cfg.postures.get(nm, 1.0)) for nm in names])
         self.excluded = np.asarray(cfg.excluded_rows, dtype=np.int64).reshape(-1)

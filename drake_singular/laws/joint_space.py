@@ -411,11 +411,15 @@ def soft_ratio(ratio: float, knee: float, ceiling: float) -> float:
 
 def measure_rate_scale(gradient: np.ndarray, rate: float, limits: VelocityLimits) -> float:
     """The factor (≤ 1) of a Type 1 measure's desired rate ``rate`` (units of s per
-    second) so that the joint rates along its gradient, ``rate ∇s/|∇s|²``, stay within
-    ``fraction`` of the limits."""
+    second): 1 while the joint rates along its gradient, ``rate ∇s/|∇s|²``, are within
+    ``fraction`` of the limits; beyond, their largest ratio to the limits is mapped as
+    the command's (:func:`speed_scale`, :func:`soft_ratio`: C¹ towards the guard speeds),
+    not clipped at ``fraction``."""
     g2 = float(gradient @ gradient)
     if not g2 > 0.0:
         return 1.0
     qdot = abs(rate) * np.abs(gradient) / g2
-    ratio = float(np.max(qdot / (limits.fraction * limits.limits)))
-    return 1.0 / ratio if ratio > 1.0 else 1.0
+    ratio = float(np.max(qdot / limits.limits))
+    if not ratio > limits.fraction:
+        return 1.0
+    return soft_ratio(ratio, limits.fraction, 0.5 * (1.0 + limits.fraction)) / ratio
