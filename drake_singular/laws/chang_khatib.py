@@ -469,10 +469,7 @@ def _speed_guarded(
         return tau
     target = {i: float(min(max(qdd0[i], lo[i]), hi[i])) for i in crossing}
     scale = GUARD_PHASE_FRACTION * vel.kd * speed_guard_speeds(vel)
-    phase = {}
-    for i in crossing:
-        x = abs(target[i] - float(qdd0[i])) / float(scale[i])
-        phase[i] = _smoothstep(x) if math.isfinite(x) else 1.0
+    phase = {i: _smoothstep(abs(target[i] - float(qdd0[i])) / float(scale[i])) for i in crossing}
     brake = speed_brake_torques(terms.A, terms.b, tau, v, vel, Ainv=Ainv)
     d_brake = brake - tau
     floor = GUARD_CHEAP_FRACTION * effort_limits
@@ -486,20 +483,18 @@ def _speed_guarded(
             w = 1.0
             for i in moving:
                 w *= phase[i] if i in extra else 1.0 - phase[i]
-            if not S:
-                out += w * brake
-                continue
-            solved = resolve({i: target[i] for i in S})
-            use = 1.0
-            if n_ref > 0.0:  # judged before the brake below, which would hide a spike
-                d_solve = solved - tau
-                ratio = math.sqrt(max(float(d_solve @ Ainv @ d_solve), 0.0) / n_ref)
-                use = 1.0 - _smoothstep((ratio - GUARD_RESOLVE_RATIO) / GUARD_RESOLVE_RATIO)
-            if use > 0.0:
-                solved = speed_brake_torques(terms.A, terms.b, solved, v, vel, Ainv=Ainv)
-                out += w * (brake + use * (solved - brake))
-            else:
-                out += w * brake
+            term = brake
+            if S:
+                solved = resolve({i: target[i] for i in S})
+                use = 1.0
+                if n_ref > 0.0:  # judged before the brake below, which would hide a spike
+                    d_solve = solved - tau
+                    ratio = math.sqrt(max(float(d_solve @ Ainv @ d_solve), 0.0) / n_ref)
+                    use = 1.0 - _smoothstep((ratio - GUARD_RESOLVE_RATIO) / GUARD_RESOLVE_RATIO)
+                if use > 0.0:
+                    solved = speed_brake_torques(terms.A, terms.b, solved, v, vel, Ainv=Ainv)
+                    term = brake + use * (solved - brake)
+            out += w * term
     return out
 
 
@@ -578,12 +573,17 @@ def _blended_torques(
     return tau
 
 
+#: The relative cut-off of every task level below a joint level (never the exact inverse:
+#: the joints held above may leave a level a direction it cannot move).
+BELOW_JOINT_RCOND = 1e-10
+
+
 def _pseudo_inverted(task: Task) -> Task:
-    """``task`` with its mobility pseudo-inverted (rcond at least 1e-10, as
-    :func:`_position_first`'s levels), not inverted exactly."""
-    if task.rcond >= 1e-10:
+    """``task`` with its mobility pseudo-inverted (rcond at least
+    :data:`BELOW_JOINT_RCOND`), not inverted exactly."""
+    if task.rcond >= BELOW_JOINT_RCOND:
         return task
-    return dataclasses.replace(task, rcond=1e-10)
+    return dataclasses.replace(task, rcond=BELOW_JOINT_RCOND)
 
 
 def _position_first(task: Task, n_rot: int) -> list[Task]:
@@ -593,7 +593,9 @@ def _position_first(task: Task, n_rot: int) -> list[Task]:
     levels = []
     for rows in (slice(n_rot, None), slice(0, n_rot)):
         if task.J[rows].shape[0]:
-            levels.append(Task(task.J[rows], task.xdd[rows], task.Jdotv[rows], rcond=1e-10))
+            levels.append(
+                Task(task.J[rows], task.xdd[rows], task.Jdotv[rows], rcond=BELOW_JOINT_RCOND)
+            )
     return levels
 
 

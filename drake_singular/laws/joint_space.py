@@ -191,6 +191,12 @@ class VelocityLimits:
                 f"VelocityLimits.guard must be True or False, got {self.guard!r}"
             )
 
+    @property
+    def guard_fraction(self) -> float:
+        """(1 + fraction)/2: the guard speeds' fraction of the limits, which the scaled
+        command approaches (:func:`speed_guard_speeds`, :func:`soft_ratio`)."""
+        return 0.5 * (1.0 + self.fraction)
+
     @classmethod
     def from_plant(
         cls, plant: Any, *, default: float = DEFAULT_VELOCITY_LIMIT, **kwargs: Any
@@ -237,8 +243,8 @@ def limit_weights(q: np.ndarray, limits: JointLimits) -> np.ndarray:
 
 def speed_guard_speeds(limits: VelocityLimits) -> np.ndarray:
     """Each joint's guard speed (rad/s), ``(1 + fraction)/2 · limit``: halfway between the
-    speed the command is scaled to and the limit."""
-    return 0.5 * (1.0 + limits.fraction) * limits.limits
+    speed where the command's scaling starts and the limit, and the speed it approaches."""
+    return limits.guard_fraction * limits.limits
 
 
 def speed_bounds(v: np.ndarray, limits: VelocityLimits) -> tuple[np.ndarray, np.ndarray]:
@@ -393,10 +399,16 @@ def speed_scale(
     Jr = P @ J
     M = Jr @ Jr.T + (limits.damping**2) * np.eye(6)
     qdot = Jr.T @ np.linalg.solve(M, P @ V_command)
-    ratio = float(np.max(np.abs(qdot) / limits.limits))
-    if not (ratio > limits.fraction):  # also for NaN: the command is not scaled by garbage
+    return _scale_beyond_fraction(float(np.max(np.abs(qdot) / limits.limits)), limits)
+
+
+def _scale_beyond_fraction(ratio: float, limits: VelocityLimits) -> float:
+    """1 while the largest joint rate's ``ratio`` to its limit is within ``fraction``
+    (also for NaN: nothing is scaled by garbage), else the factor that maps it to
+    :func:`soft_ratio` towards the guard speeds."""
+    if not ratio > limits.fraction:
         return 1.0
-    return soft_ratio(ratio, limits.fraction, 0.5 * (1.0 + limits.fraction)) / ratio
+    return soft_ratio(ratio, limits.fraction, limits.guard_fraction) / ratio
 
 
 def soft_ratio(ratio: float, knee: float, ceiling: float) -> float:
@@ -419,7 +431,4 @@ def measure_rate_scale(gradient: np.ndarray, rate: float, limits: VelocityLimits
     if not g2 > 0.0:
         return 1.0
     qdot = abs(rate) * np.abs(gradient) / g2
-    ratio = float(np.max(qdot / limits.limits))
-    if not ratio > limits.fraction:
-        return 1.0
-    return soft_ratio(ratio, limits.fraction, 0.5 * (1.0 + limits.fraction)) / ratio
+    return _scale_beyond_fraction(float(np.max(qdot / limits.limits)), limits)
