@@ -22,11 +22,16 @@ from _compiled import (
     SETTINGS,
     SNAP_SETS,
     Pair,
+    desired,
+    held_array,
+    held_direction,
     label,
+    pose,
     puma_case,
     vectors,
 )
 from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from drake_singular.kernels import layout as L
 from drake_singular.kernels.puma560 import puma_analysis
@@ -47,6 +52,29 @@ def test_compiled_equals_numpy(
     pair, puma, names, q_raw, off, v, offset, rotation, V, A, scale, held
 ):
     puma_case(pair, puma.model, names, q_raw, off, v, offset, rotation, V, A, scale, held)
+
+
+WRIST_SETS = [names for names in SNAP_SETS if "wrist" in names]
+
+
+@pytest.mark.parametrize("names", WRIST_SETS, ids=label)
+@settings(max_examples=15, **SETTINGS)
+@given(
+    q_raw=vectors(6, -math.pi, math.pi),
+    off=st.sampled_from([0.0, 1e-3, 1e-2, 3e-2]).flatmap(lambda s: vectors(6, -s, s)),
+    v=vectors(6, -3e-3, 3e-3),
+    rotation=vectors(3, -0.05, 0.05),
+    held=st.lists(held_direction(), min_size=3, max_size=3),
+)
+def test_compiled_equals_numpy_with_an_error_left_along_the_wrist_direction(
+    pair, puma, names, q_raw, off, v, rotation, held
+):
+    """At and near the wrist lock, nearly at rest, the command quiet (V_d = A_d = 0) and
+    the hand up to 50 mrad from its target: the wrist's direction turns for the error
+    left along it, in the sense its turn twist picks (turn, then correct)."""
+    q = puma.model.snap_to(np.asarray(q_raw, float), names) + off
+    X_d = desired(pose(pair.compiled, q), np.zeros(3), rotation, 1.0)
+    pair.assert_equal(np.r_[q, v], X_d, np.zeros(6), np.zeros(6), held_array(held))
 
 
 @pytest.mark.slow

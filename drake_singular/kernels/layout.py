@@ -17,6 +17,16 @@ sliced by :func:`out_size`'s offsets.
 #: with 1000× the effort of the best one is treated as unreachable, not pushed at a gain
 #: of up to 1/cut-off (laws.chang_khatib uses the same value; see BUILD_NOTES).
 DIRECTION_RCOND = 1e-3
+#: A Type 2 direction's turn twist (rad of the hand along c per rad c turns) below which
+#: a turn's sense is chosen by nearness alone: over a quarter turn it rotates the hand by
+#: less than 2 µrad (and at an exact lock the twist is rounding). laws.targets.type2_target.
+TWIST_NEGLIGIBLE = 1e-6
+#: Singular values of the reduced Jacobian at or below this fraction of its largest count
+#: as its null space (laws.targets.turn_twist).
+NULL_RCOND = 1e-9
+#: ... and a 2×2 Gram matrix of its turns of c with det ≤ this × trace² counts as rank one
+#: (singular values 1e-6 apart; laws.targets.plane_pinv_rows).
+PLANE_RCOND = 1e-12
 
 SF_MEAS = 0  # sᵢ (m or dimensionless)
 SF_EPS = 1  # εᵢ

@@ -19,7 +19,11 @@ from drake_singular.kernels.layout import (
     MAX_CATCHUP_ANG,
     MAX_CATCHUP_LIN,
     MAX_MEAS_RATE,
+    NULL_RCOND,
+    PLANE_RCOND,
+    TWIST_NEGLIGIBLE,
 )
+from drake_singular.kernels.svd import svd_full
 
 
 @njit(cache=True, error_model="numpy")
@@ -110,7 +114,9 @@ def induced_rotation(c, J, v, lean, epsilon):
 
 
 @njit(cache=True, error_model="numpy")
-def type2_target(c, held, turn_axis, has_turn, demand, turn_speed, max_step, target, d_perp):
+def type2_target(
+    c, held, turn_axis, has_turn, demand, turn_speed, max_step, target, d_perp, twist, has_twist
+):
     """Direction (unit, W) a Type 2 singular direction c should take into ``target``;
     returns (alpha, has_d_perp) with alpha ∈ [0, 1] how much it turns and ``d_perp``
     the unit part of the demand ⟂ c (paper §4.1).
@@ -118,7 +124,9 @@ def type2_target(c, held, turn_axis, has_turn, demand, turn_speed, max_step, tar
     Hold the held direction (c if none, |held| ≤ 0.5), sign-aligned with c; turn it
     towards the reachable direction ⟂ the demand ``demand`` (rad/s or m/s) — about
     ``turn_axis`` if given — gated by smoothsteps in |demand|/turn_speed − 1 and
-    |c·demand|/(0.1|demand|) − 1, moving at most ``max_step`` rad per tick (slerp).
+    |c·demand|/(0.1|demand|) − 1, moving at most ``max_step`` rad per tick (slerp); in
+    the nearer sense, or with ``has_twist`` and a twist that is not negligible, in the
+    sense whose turning rotates the hand along c with the demand (laws.targets).
     """
     base = held.copy() if math.sqrt(held @ held) > 0.5 else c.copy()
     if base @ c < 0:
@@ -148,7 +156,10 @@ def type2_target(c, held, turn_axis, has_turn, demand, turn_speed, max_step, tar
     if has_dp:
         d_perp[:] = dp / ndp
     turn /= nt
-    if turn @ base < 0:
+    helps = 0.0
+    if has_twist and abs(twist @ turn) > TWIST_NEGLIGIBLE:
+        helps = (twist @ turn) * (c @ demand)
+    if helps < 0.0 or (helps == 0.0 and turn @ base < 0):
         turn = -turn
     goal = (1.0 - alpha) * base + alpha * turn
     goal /= math.sqrt(goal @ goal)
@@ -160,6 +171,62 @@ def type2_target(c, held, turn_axis, has_turn, demand, turn_speed, max_step, tar
     ortho /= math.sqrt(ortho @ ortho)
     target[:] = math.cos(max_step) * base + math.sin(max_step) * ortho
     return alpha, has_dp
+
+
+@njit(cache=True, error_model="numpy")
+def turn_twist(c, Jc, J, twist):
+    """laws.targets.turn_twist into ``twist`` (3): the hand's rotation along c per
+    radian the least null motion of J without its row along c turns c (numpy's SVD)."""
+    m, n = J.shape[0], J.shape[1]
+    M = np.empty((m, n))
+    for j in range(n):
+        r = c[0] * J[0, j] + c[1] * J[1, j] + c[2] * J[2, j]
+        for a in range(m):
+            M[a, j] = J[a, j] - c[a] * r if a < 3 else J[a, j]
+    U, S, Vt = np.empty((m, m)), np.empty(min(m, n)), np.empty((n, n))
+    twist[:] = 0.0
+    if not svd_full(M, U, S, Vt) or S[0] <= 0.0:
+        return
+    rank = 0
+    for x in S:
+        if x > NULL_RCOND * S[0]:
+            rank += 1
+    if rank == n:
+        return
+    D = np.zeros((3, n - rank))
+    rho = np.zeros(n - rank)
+    for j in range(n - rank):
+        for i in range(n):
+            nij = Vt[rank + j, i]
+            for a in range(3):
+                D[a, j] += Jc[a, i] * nij
+                rho[j] += c[a] * J[a, i] * nij
+    plane_pinv_rows(c, D, rho, twist)
+
+
+@njit(cache=True, error_model="numpy")
+def plane_pinv_rows(c, D, rho, out):
+    """laws.targets.plane_pinv_rows into ``out``: ρ D⁺ in the plane ⟂ c."""
+    a = np.zeros(3)
+    a[np.argmin(np.abs(c))] = 1.0
+    e1 = np.array([c[1] * a[2] - c[2] * a[1], c[2] * a[0] - c[0] * a[2], c[0] * a[1] - c[1] * a[0]])
+    e1 /= math.sqrt(e1 @ e1)
+    e2 = np.array(
+        [c[1] * e1[2] - c[2] * e1[1], c[2] * e1[0] - c[0] * e1[2], c[0] * e1[1] - c[1] * e1[0]]
+    )
+    d1, d2 = e1 @ D, e2 @ D
+    h11, h12, h22 = d1 @ d1, d1 @ d2, d2 @ d2
+    w1, w2 = d1 @ rho, d2 @ rho
+    tr = h11 + h22
+    det = h11 * h22 - h12 * h12
+    out[:] = 0.0
+    if tr <= 0.0:
+        return
+    if det > PLANE_RCOND * tr * tr:
+        k1, k2 = (h22 * w1 - h12 * w2) / det, (h11 * w2 - h12 * w1) / det
+    else:
+        k1, k2 = (h11 * w1 + h12 * w2) / (tr * tr), (h12 * w1 + h22 * w2) / (tr * tr)
+    out[:] = k1 * e1 + k2 * e2
 
 
 @njit(cache=True, error_model="numpy")

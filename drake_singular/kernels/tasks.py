@@ -39,7 +39,12 @@ from drake_singular.kernels.layout import (
     TURN_ANG_SPEED,
     TURN_LIN_SPEED,
 )
-from drake_singular.kernels.targets import type1_rate_targets, type2_target
+from drake_singular.kernels.targets import (
+    smoothstep,
+    turn_twist,
+    type1_rate_targets,
+    type2_target,
+)
 
 
 @njit(cache=True, error_model="numpy")
@@ -124,23 +129,26 @@ def strategy_tasks(
         demand = type2_demand(sf, i, V_d, o)
         turn_axis, has_turn = sf[i, SF_TURN : SF_TURN + 3], sf[i, SF_HASTURN] != 0.0
         max_step = cfg[MAX_TURN_RATE] * dt
+        twist = np.zeros(3)
         alpha, has_dp = type2_target(
-            c, held[i], turn_axis, has_turn, demand, turn_speed, max_step, target, d_perp
-        )
+            c, held[i], turn_axis, has_turn, demand, turn_speed, max_step, target, d_perp,
+            twist, False,
+        )  # fmt: skip
         has_ind, induced = type2_induced(sf, i, J, v)
-        if has_ind:  # the target turns for the induced rotation too; alpha stays the command's
+        if has_ind:  # the target turns for the induced rotation and, the command quiet, for
+            # the error left along c, in the sense that rotates the hand with it; alpha
+            # stays the command's
+            quiet = 1.0 - smoothstep(math.sqrt(demand @ demand) / turn_speed - 1.0)
+            catchup = (Fstar[0:3] - A_d[0:3]) / Kd[0:3] + V[0:3] - V_d[0:3]
+            goal = demand - induced + quiet * (c @ catchup) * c
+            has_twist = quiet > 0.0 and math.sqrt(goal @ goal) > turn_speed
+            if has_twist:
+                turn_twist(c, djac[i], J, twist)
             scratch = np.zeros(3)
             type2_target(
-                c,
-                held[i],
-                turn_axis,
-                has_turn,
-                demand - induced,
-                turn_speed,
-                max_step,
-                target,
-                scratch,
-            )
+                c, held[i], turn_axis, has_turn, goal, turn_speed, max_step, target, scratch,
+                twist, has_twist,
+            )  # fmt: skip
         new_held[i] = target
         err = target - (c @ target) * c
         Jc = djac[i]

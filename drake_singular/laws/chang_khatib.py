@@ -57,6 +57,7 @@ from drake_singular.laws.targets import (
     lost_rate,
     lost_row,
     signed_type1_target,
+    turn_twist,
     type1_rate_targets,
     type2_target,
 )
@@ -280,8 +281,9 @@ def _strategy_tasks(
             target = _type1_target(t1, terms, Fstar, desired, Kd, config, type1_targets)
             tasks[i] = [_type1_task(t1, v, target, gains)]
         else:
+            catchup = (Fstar - desired.A) / Kd + terms.V_WE - desired.V
             task, new_held[i], alpha, d_perp = _type2_task(
-                s, held[i], v, desired.V, config, terms.J
+                s, held[i], v, desired.V, config, terms.J, catchup
             )
             tasks[i] = [task]
             _fade_type2(s, weights[i], alpha, d_perp, Fstar, terms.V_WE, Kd, fade)
@@ -332,6 +334,7 @@ def _type2_task(
     V_desired: np.ndarray,
     config: StrategyConfig,
     J: np.ndarray | None = None,
+    catchup: np.ndarray | None = None,
 ) -> tuple[Task, np.ndarray, float, np.ndarray | None]:
     """(task, target, alpha, d_perp): the singular direction cᵢ driven towards its
     target (held, or turning; see :func:`~drake_singular.laws.targets.type2_target`).
@@ -342,7 +345,15 @@ def _type2_task(
     elbow or overhead lock at a wrist lock does not turn the hand along c unopposed
     (``J``: the task Jacobian; None: the command alone). With a coupling the lost
     coordinate mixes in the other block, and an axis ⟂ c no longer marks a joint that
-    cannot move it."""
+    cannot move it.
+
+    Such a c also turns for the error left along it once the command is quiet
+    (``catchup``: the saturated error-driven twist, K_p e/K_d): turn, then correct. Then
+    the sense of the turn is the one whose null motion rotates the hand along c with the
+    demand (:func:`~drake_singular.laws.targets.turn_twist`): off the lock the turning
+    itself rotates the hand along c by about the measure per radian, and in the other
+    sense it would grow the error it turns for (session 4's chase). While the command
+    asks for more than ``turn_angular_speed`` it alone turns c, as before."""
     gains = config.gains
     if s.kind == ROTATIONAL:
         demand = V_desired[:3]
@@ -364,7 +375,16 @@ def _type2_task(
         # Not an error: the rotation the other joints are giving the hand now. It turns
         # c; what F* withholds while c turns (alpha, d_perp) stays the command's.
         induced = induced_rotation(c, J[:3], v, abs(s.measure), s.epsilon)
-        target = type2_target(s, held, demand - induced, turn_speed, max_step)[0]
+        goal = demand - induced
+        twist = None
+        if catchup is not None:
+            x = min(max(float(np.linalg.norm(demand)) / turn_speed - 1.0, 0.0), 1.0)
+            quiet = 1.0 - x * x * (3.0 - 2.0 * x)  # 1 − the command's own turning gate
+            goal = goal + quiet * float(c @ catchup[:3]) * c
+            if quiet > 0.0 and float(np.linalg.norm(goal)) > turn_speed:
+                Jc = s.hold_jacobian if s.hold_jacobian is not None else s.direction_jacobian
+                twist = turn_twist(c, Jc, J)
+        target = type2_target(s, held, goal, turn_speed, max_step, twist)[0]
     # Hold c against internal motion (the model's hold_jacobian: the part of ∂c/∂q in
     # the null space of the reduced Jacobian), else against all of it.
     Jc = s.hold_jacobian if s.hold_jacobian is not None else s.direction_jacobian

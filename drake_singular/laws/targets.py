@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from drake_singular.kernels.layout import NULL_RCOND, PLANE_RCOND, TWIST_NEGLIGIBLE
 from drake_singular.singularities import ROTATIONAL, Singularity
 
 
@@ -78,8 +79,58 @@ def induced_rotation(
     return np.array(out)
 
 
+def turn_twist(c: np.ndarray, Jc: np.ndarray, J: np.ndarray) -> np.ndarray:
+    """k (3, ⟂ c): how the hand rotates along a rotational lost direction ``c`` when the
+    reduced task's null motions turn c: turning c by a small δc ⟂ c with the least such
+    motion rotates the hand along c by k·δc (rad/rad).
+
+    The null motions N are those of ``J`` (6×n, ``[ω; v]`` rows) with its row along c
+    removed (the right singular vectors beyond its rank, numpy's SVD); D = ``Jc`` N is
+    how they turn c and ρ = c·J_ω N how they rotate the hand along c, so k = ρ D⁺, with
+    D⁺ taken in the plane ⟂ c (:func:`plane_pinv_rows`). At the lock ρ = 0 for the
+    wrist's own counter-rotation (it moves nothing); at a distance σ from it that
+    counter-rotation rotates the hand along c by about σ per radian c turns, in a sense
+    that depends on which way c turns. Zero where nothing turns c."""
+    M = np.array(J, dtype=float)
+    M[:3] -= np.outer(c, c @ M[:3])
+    _, sv, Vt = np.linalg.svd(M)
+    rank = int(np.sum(sv > NULL_RCOND * sv[0])) if sv[0] > 0.0 else 0
+    N = Vt[rank:].T
+    if N.shape[1] == 0:
+        return np.zeros(3)
+    return plane_pinv_rows(c, Jc @ N, c @ (J[:3] @ N))
+
+
+def plane_pinv_rows(c: np.ndarray, D: np.ndarray, rho: np.ndarray) -> np.ndarray:
+    """ρ D⁺ (3) for D (3×m) whose columns are ⟂ the unit ``c``: in the orthonormal pair
+    e₁, e₂ ⟂ c, with D₂ = [e₁ e₂]ᵀ D and H = D₂ D₂ᵀ (2×2), ρ D⁺ = [e₁ e₂] H⁺ D₂ ρ; H⁺
+    is H⁻¹, or H/tr(H)² where H has rank one (det H ≤ ``PLANE_RCOND``·tr(H)²), or 0."""
+    a = np.zeros(3)
+    a[int(np.argmin(np.abs(c)))] = 1.0
+    e1 = np.cross(c, a)
+    e1 = e1 / math.sqrt(float(e1 @ e1))
+    e2 = np.cross(c, e1)
+    d1, d2 = e1 @ D, e2 @ D
+    h11, h12, h22 = float(d1 @ d1), float(d1 @ d2), float(d2 @ d2)
+    w1, w2 = float(d1 @ rho), float(d2 @ rho)
+    tr = h11 + h22
+    det = h11 * h22 - h12 * h12
+    if tr <= 0.0:
+        return np.zeros(3)
+    if det > PLANE_RCOND * tr * tr:
+        k1, k2 = (h22 * w1 - h12 * w2) / det, (h11 * w2 - h12 * w1) / det
+    else:
+        k1, k2 = (h11 * w1 + h12 * w2) / (tr * tr), (h12 * w1 + h22 * w2) / (tr * tr)
+    return k1 * e1 + k2 * e2
+
+
 def type2_target(
-    s: Singularity, held: np.ndarray, demand: np.ndarray, turn_speed: float, max_step: float
+    s: Singularity,
+    held: np.ndarray,
+    demand: np.ndarray,
+    turn_speed: float,
+    max_step: float,
+    twist: np.ndarray | None = None,
 ) -> tuple[np.ndarray, float, np.ndarray | None]:
     """(target, alpha, d_perp): the direction the Type 2 singular direction should
     take (unit, W), how much it is turning (0…1), and the unit part of the demanded
@@ -89,7 +140,9 @@ def type2_target(
     motion ``demand`` (rad/s or m/s) has a component along it, turn it orthogonal to
     that motion first (paper §4.1). The switch between holding and turning is a
     smoothstep in |c·demand| / ``turn_speed``, and the target moves from the held
-    direction by at most ``max_step`` (rad) per tick, so it never jumps.
+    direction by at most ``max_step`` (rad) per tick, so it never jumps. Of the two
+    senses of turn, the nearer one; with a ``twist`` (:func:`turn_twist`) that is not
+    negligible, the one whose turning rotates the hand along c with the demand.
     """
     c = s.axis
     base = held if np.linalg.norm(held) > 0.5 else c
@@ -118,7 +171,10 @@ def type2_target(
     d_perp = d - (d @ c) * c
     d_perp = d_perp / np.linalg.norm(d_perp) if np.linalg.norm(d_perp) > 1e-9 else None
     turn /= nt
-    if turn @ base < 0:
+    helps = 0.0
+    if twist is not None and abs(float(twist @ turn)) > TWIST_NEGLIGIBLE:
+        helps = float(twist @ turn) * float(c @ demand)
+    if helps < 0.0 or (helps == 0.0 and turn @ base < 0):
         turn = -turn
     goal = (1.0 - alpha) * base + alpha * turn
     goal /= np.linalg.norm(goal)

@@ -1,0 +1,149 @@
+"""A residual error along a Type 2 wrist's lost direction: turn, then correct.
+
+``laws.targets.turn_twist`` (how the reduced task's null motion that turns c rotates the
+hand along c), ``plane_pinv_rows``, the sense ``type2_target`` turns in with a twist, their
+kernels, and the closed loop of a sweep rotation about the lost direction that used to
+end with its error left along c.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from drake_singular.kernels import targets as kt
+from drake_singular.laws.targets import plane_pinv_rows, turn_twist, type2_target
+from drake_singular.singularities import ROTATIONAL, Singularity
+
+Q = np.array([0.3, 0.6, -1.0, 0.5, 0.0, 0.2])  # rad, a PUMA posture; q5 set per test
+
+
+def _wrist(puma, q):
+    return {s.name: s for s in puma.model.analyze(puma.plant, puma.set(q), np.zeros(6))}["wrist"]
+
+
+def _hold(s):
+    return s.hold_jacobian if s.hold_jacobian is not None else s.direction_jacobian
+
+
+def _null_motion(J, c):
+    M = J.copy()
+    M[:3] -= np.outer(c, c @ J[:3])
+    return np.linalg.svd(M)[2][-1]
+
+
+@pytest.mark.parametrize("q5", [0.01, 0.05, 0.2, -0.05])
+def test_turn_twist_is_the_hand_rotation_of_the_null_motion_that_turns_c(puma, q5):
+    """At q5 = σ off the PUMA's wrist lock, move along the null motion n of J without
+    its row along c (central differences, h = 1e-6 rad): c turns by δc and the hand
+    rotates along c by k·δc, and by nothing else (J n is along c); |k| = |tan q5|, the
+    counter-rotation's lean."""
+    q = Q.copy()
+    q[4] = q5
+    s = _wrist(puma, q)
+    c, J = s.axis, puma.J(q)
+    k = turn_twist(c, _hold(s), J)
+    n = _null_motion(J, c)
+    h = 1e-6
+    cp, cm = _wrist(puma, q + h * n).axis, _wrist(puma, q - h * n).axis
+    cp, cm = (cp if cp @ c > 0 else -cp), (cm if cm @ c > 0 else -cm)
+    dc = (cp - cm) / (2 * h)
+    turn = (puma.X(q + h * n).rotation() @ puma.X(q - h * n).rotation().inverse()).ToAngleAxis()
+    omega = turn.axis() * turn.angle() / (2 * h)  # rad per unit of n
+    assert abs(k @ c) <= 1e-12
+    assert k @ dc == pytest.approx(c @ omega, rel=1e-6, abs=1e-9)
+    assert np.linalg.norm(J @ n - (c @ (J[:3] @ n)) * np.r_[c, 0, 0, 0]) <= 1e-12
+    assert np.linalg.norm(k) == pytest.approx(abs(math.tan(q5)), rel=1e-3)
+
+
+def test_turn_twist_at_the_lock_is_negligible(puma):
+    """Exactly at q5 = 0 the counter-rotation moves nothing: the twist is rounding,
+    far below the level at which type2_target looks at it."""
+    s = _wrist(puma, Q)
+    k = turn_twist(s.axis, _hold(s), puma.J(Q))
+    assert np.linalg.norm(k) <= 1e-12
+
+
+@pytest.mark.parametrize("rank", [2, 1])
+def test_plane_pinv_rows_is_rho_times_the_pseudo_inverse(rank):
+    """For D (3×m) with columns ⟂ c: ρ D⁺ equals numpy's ρ·pinv(D), for full rank in the
+    plane and for rank one (m = 3, 4, columns built in the plane)."""
+    rng = np.random.default_rng(7)
+    for m in (1, 3, 4) if rank == 2 else (1, 3):
+        for _ in range(20):
+            c = rng.normal(size=3)
+            c /= np.linalg.norm(c)
+            P = np.eye(3) - np.outer(c, c)
+            D = P @ rng.normal(size=(3, m))
+            if rank == 1:
+                D = np.outer(P @ rng.normal(size=3), rng.normal(size=m))
+            rho = rng.normal(size=m)
+            expected = rho @ np.linalg.pinv(D, rcond=1e-10)
+            got = plane_pinv_rows(c, D, rho)
+            assert np.allclose(got, expected, rtol=1e-9, atol=1e-12)
+            out = np.zeros(3)
+            kt.plane_pinv_rows(c, D, rho, out)
+            assert np.allclose(out, got, rtol=1e-12, atol=1e-15)
+
+
+def test_turn_twist_kernel_equals_numpy(puma):
+    """The kernel's twist (numpy's SVD bound by symbol) equals the law's at states on,
+    near and away from the wrist lock, with the elbow lock too."""
+    rng = np.random.default_rng(11)
+    for _ in range(30):
+        q = rng.uniform(-2.5, 2.5, 6)
+        q[4] = rng.choice([0.0, 1e-4, 1e-2, 0.3]) * rng.choice([-1.0, 1.0])
+        s = _wrist(puma, q)
+        J = puma.J(q)
+        Jc = np.ascontiguousarray(_hold(s))
+        expected = turn_twist(s.axis, Jc, J)
+        out = np.zeros(3)
+        kt.turn_twist(s.axis.copy(), Jc, np.ascontiguousarray(J), out)
+        assert np.allclose(out, expected, rtol=1e-9, atol=1e-13), (q, out, expected)
+
+
+def _about_c(twist):
+    """A rotational Type 2 direction c = z with no turn axis, held, and a demand of
+    0.1 rad/s along c: the two senses of a quarter turn are equally near."""
+    s = Singularity(
+        name="wrist",
+        type=2,
+        measure=0.05,
+        gradient=np.zeros(6),
+        epsilon=0.1,
+        direction=np.array([0.0, 0.0, 1.0, 0.0, 0.0, 0.0]),
+        kind=ROTATIONAL,
+        direction_jacobian=np.zeros((3, 6)),
+    )
+    held = np.array([0.0, 0.0, 1.0])
+    demand = np.array([0.02, 0.0, 0.1])  # rad/s: mostly along c, a little along x
+    return type2_target(s, held, demand, 0.02, 0.002, twist)[0]
+
+
+def test_type2_target_turns_the_sense_that_rotates_the_hand_with_the_demand():
+    """With a twist k, c turns the way that makes k·δc of the sign of the demand along
+    c (the hand turns towards where the demand goes); without one, or with a negligible
+    one, the nearer sense (towards the demand's −x: turning away from it)."""
+    plain = _about_c(None)
+    assert plain[0] < 0.0  # the nearer sense, ⟂ the demand: away from +x
+    helps = _about_c(np.array([0.05, 0.0, 0.0]))
+    assert helps[0] > 0.0 and helps[0] == pytest.approx(-plain[0], abs=1e-12)
+    assert _about_c(np.array([-0.05, 0.0, 0.0]))[0] < 0.0
+    assert np.array_equal(_about_c(np.array([1e-7, 0.0, 0.0])), plain)
+
+
+def test_a_rotation_about_the_lost_direction_ends_corrected():
+    """Closed loop, a sweep rotation about the wrist's lost direction (wrist_about_slow,
+    sample 17: 0.63 ε off the lock): the command ends before c has turned, and holding c
+    kept 107 mrad of error along it to the end. Turning on for the residual, in the
+    sense whose counter-rotation rotates the hand towards the target, the final error is
+    within the sweep's 5 mrad, with the joints below their 3 rad/s and every torque step
+    below 5 % of a limit."""
+    from test_laws_joint_space import _sweep_case_metrics
+
+    m = _sweep_case_metrics("wrist_about_slow", sample=17)
+    assert m["final_orientation_error_rad"] <= 5e-3
+    assert m["max_joint_speed_rad_s"] <= 3.0
+    assert m["max_torque_step_ratio"] <= 0.05
