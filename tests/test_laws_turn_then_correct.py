@@ -1,9 +1,10 @@
-"""A residual error along a Type 2 wrist's lost direction: turn, then correct.
+"""A Type 2 wrist's turn, then correct: the error left along its lost direction, and the
+release of what F* withheld while it turned.
 
 ``laws.targets.turn_twist`` (how the reduced task's null motion that turns c rotates the
-hand along c), ``plane_pinv_rows``, the sense ``type2_target`` turns in with a twist, their
-kernels, and the closed loop of a sweep rotation about the lost direction that used to
-end with its error left along c.
+hand along c), ``plane_pinv_rows``, the sense ``type2_target`` turns in with a twist,
+``withheld_fraction``, their kernels, and closed loops of sweep rotations that used to end
+with their error left along c, or to step their torque where the command stopped.
 """
 
 from __future__ import annotations
@@ -147,3 +148,47 @@ def test_a_rotation_about_the_lost_direction_ends_corrected():
     assert m["final_orientation_error_rad"] <= 5e-3
     assert m["max_joint_speed_rad_s"] <= 3.0
     assert m["max_torque_step_ratio"] <= 0.05
+
+
+# ------------------------------------------------------------------ withheld_fraction
+def test_withheld_fraction_is_alphas_cos_gate_over_a_decade_of_speed(puma):
+    """0 up to turn_speed, alpha's cos factor times a smoothstep that is full at ten
+    times turn_speed; C¹ in the demand's size, and never more than the turning's alpha
+    (so nothing is withheld that is not being turned for); the kernel gives numpy's bits."""
+    from drake_singular.laws.targets import withheld_fraction
+
+    s = _wrist(puma, Q)
+    c = s.axis
+    d = 0.8 * c + 0.6 * np.cross(c, [0.3, -0.5, 0.8]) / np.linalg.norm(
+        np.cross(c, [0.3, -0.5, 0.8])
+    )
+    d /= np.linalg.norm(d)
+    ts = 0.02
+    sizes = np.linspace(0.0, 12.0, 2401) * ts
+    w = np.array([withheld_fraction(c, k * d, ts) for k in sizes])
+    x = np.clip((sizes / ts - 1.0) / 9.0, 0.0, 1.0)
+    np.testing.assert_allclose(w, x * x * (3 - 2 * x), rtol=0, atol=1e-12)  # |cos| = 0.8
+    assert np.all(w[sizes <= ts] == 0.0) and np.all(w[sizes >= 10 * ts] == 1.0)
+    dk = sizes[1] - sizes[0]
+    assert np.max(np.abs(np.diff(w))) <= 1.5 / (9 * ts) * dk * (1 + 1e-9)
+    for k in sizes[::50]:
+        alpha = type2_target(s, c, k * d, ts, 0.002)[1]
+        assert withheld_fraction(c, k * d, ts) <= alpha + 1e-15
+        assert kt.withheld_fraction(c, k * d, ts) == withheld_fraction(c, k * d, ts)
+    # the cos gate: nothing withheld for a demand ⟂ c, all of it from |cos| = 0.2
+    perp = np.cross(c, [0.3, -0.5, 0.8])
+    assert withheld_fraction(c, 0.5 * perp / np.linalg.norm(perp), ts) == 0.0
+
+
+def test_a_turn_whose_command_stops_releases_what_f_star_withheld_smoothly():
+    """Closed loop, a sweep rotation from the exact wrist lock at 141° to c (wrist_random,
+    sample 0, posture up), 0.96 rad/s, whose command stops while c is still turning: the
+    withholding switched off with the turning gate, as the command's speed fell from 0.04
+    to 0.02 rad/s in three ticks, and q5's torque stepped by 11.5 % of its limit. Released
+    over the speed's last decade, every step is within the sweep's 5 %."""
+    from test_laws_joint_space import _sweep_case_metrics
+
+    m = _sweep_case_metrics("wrist_random", sample=0, posture="up")
+    assert m["max_torque_step_ratio"] <= 0.05
+    assert m["final_orientation_error_rad"] <= 5e-3
+    assert m["max_joint_speed_rad_s"] <= 3.0

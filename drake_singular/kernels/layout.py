@@ -27,6 +27,9 @@ NULL_RCOND = 1e-9
 #: ... and a 2×2 Gram matrix of its turns of c with det ≤ this × trace² counts as rank one
 #: (singular values 1e-6 apart; laws.targets.plane_pinv_rows).
 PLANE_RCOND = 1e-12
+#: A rotational Type 2 direction's F* withholds the demanded motion ⟂ c fully once the
+#: demand is this many times turn_angular_speed (laws.targets.withheld_fraction).
+WITHHELD_FULL_RATIO = 10.0
 
 SF_MEAS = 0  # sᵢ (m or dimensionless)
 SF_EPS = 1  # εᵢ

@@ -22,6 +22,7 @@ from drake_singular.kernels.layout import (
     NULL_RCOND,
     PLANE_RCOND,
     TWIST_NEGLIGIBLE,
+    WITHHELD_FULL_RATIO,
 )
 from drake_singular.kernels.svd import svd_full
 
@@ -171,6 +172,17 @@ def type2_target(
     ortho /= math.sqrt(ortho @ ortho)
     target[:] = math.cos(max_step) * base + math.sin(max_step) * ortho
     return alpha, has_dp
+
+
+@njit(cache=True, error_model="numpy")
+def withheld_fraction(c, demand, turn_speed):
+    """laws.targets.withheld_fraction: how much of the demand ⟂ c F* withholds while c
+    turns (alpha's cos gate, a speed gate from turn_speed to WITHHELD_FULL_RATIO × it)."""
+    nd = math.sqrt(demand @ demand)
+    if nd <= turn_speed:
+        return 0.0
+    x = smoothstep((nd / turn_speed - 1.0) / (WITHHELD_FULL_RATIO - 1.0))
+    return x * smoothstep(abs(c @ demand) / (0.1 * nd) - 1.0)
 
 
 @njit(cache=True, error_model="numpy")

@@ -44,6 +44,7 @@ from drake_singular.kernels.targets import (
     turn_twist,
     type1_rate_targets,
     type2_target,
+    withheld_fraction,
 )
 
 
@@ -158,7 +159,8 @@ def strategy_tasks(
             st_x[i, r] = cdd[r]
         st_m[i] = 3
         damp = -Kd[o] * V[o : o + 3]
-        wk = weights[i] * alpha if rot else 0.0
+        withheld = withheld_fraction(c, demand, turn_speed) if alpha > 0.0 else 0.0
+        wk = weights[i] * withheld if rot else 0.0
         for which in range(2):
             amount = weights[i] if which == 0 else wk
             if amount == 0.0 or (which == 1 and not has_dp):

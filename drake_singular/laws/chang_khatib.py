@@ -60,6 +60,7 @@ from drake_singular.laws.targets import (
     turn_twist,
     type1_rate_targets,
     type2_target,
+    withheld_fraction,
 )
 from drake_singular.laws.tracking import (
     ControllerGains,
@@ -282,11 +283,11 @@ def _strategy_tasks(
             tasks[i] = [_type1_task(t1, v, target, gains)]
         else:
             catchup = (Fstar - desired.A) / Kd + terms.V_WE - desired.V
-            task, new_held[i], alpha, d_perp = _type2_task(
+            task, new_held[i], withheld, d_perp = _type2_task(
                 s, held[i], v, desired.V, config, terms.J, catchup
             )
             tasks[i] = [task]
-            _fade_type2(s, weights[i], alpha, d_perp, Fstar, terms.V_WE, Kd, fade)
+            _fade_type2(s, weights[i], withheld, d_perp, Fstar, terms.V_WE, Kd, fade)
     return tasks, new_held, fade
 
 
@@ -336,8 +337,10 @@ def _type2_task(
     J: np.ndarray | None = None,
     catchup: np.ndarray | None = None,
 ) -> tuple[Task, np.ndarray, float, np.ndarray | None]:
-    """(task, target, alpha, d_perp): the singular direction cᵢ driven towards its
-    target (held, or turning; see :func:`~drake_singular.laws.targets.type2_target`).
+    """(task, target, withheld, d_perp): the singular direction cᵢ driven towards its
+    target (held, or turning; see :func:`~drake_singular.laws.targets.type2_target`), and
+    how much of the demanded motion along d_perp F* withholds meanwhile
+    (:func:`~drake_singular.laws.targets.withheld_fraction`; d_perp None: none).
 
     A rotational c without a coupling turns for the rotation the joints that can rotate
     the hand along it leave to the rest (ω_d minus their
@@ -361,19 +364,25 @@ def _type2_task(
     else:
         demand = V_desired[3:]
         turn_speed = gains.turn_linear_speed
-    # Only the *commanded* motion (the trajectory's twist) turns c: an error
-    # along c alone would make c chase its own error with large internal
-    # motions, which holding c is there to prevent (§4.1).
+    # While the command moves, only it (the trajectory's twist) turns c: an error along
+    # c turning c in the nearer sense can make c chase its own error with large internal
+    # motions, which holding c is there to prevent (§4.1). Once the command is quiet the
+    # error along c turns it too, in the sense its turn twist says (below).
     c = s.axis
     if s.coupling is not None:
         # The demand along c is the lost coordinate's: with a coupling the rotation
         # (translation) along c that goes with the other block's motion is not lost.
         demand = demand + (lost_rate(s, V_desired) - float(c @ demand)) * c
+    # Hold c against internal motion (the model's hold_jacobian: the part of ∂c/∂q in
+    # the null space of the reduced Jacobian), else against all of it.
+    Jc = s.hold_jacobian if s.hold_jacobian is not None else s.direction_jacobian
+    assert Jc is not None, "a Type 2 singularity has a direction Jacobian"
     max_step = gains.max_turn_rate * config.dt
     target, alpha, d_perp = type2_target(s, held, demand, turn_speed, max_step)
+    withheld = withheld_fraction(c, demand, turn_speed) if alpha > 0.0 else 0.0
     if J is not None and s.kind == ROTATIONAL and s.coupling is None:
         # Not an error: the rotation the other joints are giving the hand now. It turns
-        # c; what F* withholds while c turns (alpha, d_perp) stays the command's.
+        # c; what F* withholds while c turns (withheld, d_perp) stays the command's.
         induced = induced_rotation(c, J[:3], v, abs(s.measure), s.epsilon)
         goal = demand - induced
         twist = None
@@ -382,22 +391,17 @@ def _type2_task(
             quiet = 1.0 - x * x * (3.0 - 2.0 * x)  # 1 − the command's own turning gate
             goal = goal + quiet * float(c @ catchup[:3]) * c
             if quiet > 0.0 and float(np.linalg.norm(goal)) > turn_speed:
-                Jc = s.hold_jacobian if s.hold_jacobian is not None else s.direction_jacobian
                 twist = turn_twist(c, Jc, J)
         target = type2_target(s, held, goal, turn_speed, max_step, twist)[0]
-    # Hold c against internal motion (the model's hold_jacobian: the part of ∂c/∂q in
-    # the null space of the reduced Jacobian), else against all of it.
-    Jc = s.hold_jacobian if s.hold_jacobian is not None else s.direction_jacobian
-    assert Jc is not None, "a Type 2 singularity has a direction Jacobian"
     err = target - (c @ target) * c  # ⟂ c, magnitude sin(angle to target)
     cdd = gains.kp_direction * err - gains.kd_direction * (Jc @ v)
-    return Task(Jc, cdd, np.zeros(3), rcond=DIRECTION_RCOND), target, alpha, d_perp
+    return Task(Jc, cdd, np.zeros(3), rcond=DIRECTION_RCOND), target, withheld, d_perp
 
 
 def _fade_type2(
     s: Singularity,
     weight: float,
-    alpha: float,
+    withheld: float,
     d_perp: np.ndarray | None,
     Fstar: np.ndarray,
     V: np.ndarray,
@@ -409,17 +413,18 @@ def _fade_type2(
     Turn first, then move (§4.1). Inside the neighbourhood the along-c part of F* is
     faded, so no subset that still controls c is asked to move along it. For a
     rotational c (the wrist), while turning, the demanded motion along d⊥ (its part
-    orthogonal to c) is withheld too (only damping stays): executing it rotates q5 and
-    leaves the lock before c is orthogonal, with an error only the lost direction can
-    correct. A translational c (overhead) leaves its lock by the in-plane motion itself,
-    and withholding it only adds lag (see BUILD_NOTES). With a coupling (numeric model,
-    offset wrist) "along c" means along the lost coordinate (``lost_rate``): the rest of
-    c's component of F* is reachable through the coupling and stays.
+    orthogonal to c) is withheld too, by the fraction ``withheld`` (only damping stays):
+    executing it rotates q5 and leaves the lock before c is orthogonal, with an error only
+    the lost direction can correct. A translational c (overhead) leaves its lock by the
+    in-plane motion itself, and withholding it only adds lag (see BUILD_NOTES). With a
+    coupling (numeric model, offset wrist) "along c" means along the lost coordinate
+    (``lost_rate``): the rest of c's component of F* is reachable through the coupling and
+    stays.
     """
     blk = slice(0, 3) if s.kind == ROTATIONAL else slice(3, 6)
     kd = Kd[blk][0]
     damp = -kd * V[blk]
-    withhold = weight * alpha if s.kind == ROTATIONAL else 0.0
+    withhold = weight * withheld if s.kind == ROTATIONAL else 0.0
     for lost, axis_, amount in ((True, s.axis, weight), (False, d_perp, withhold)):
         if axis_ is None or amount == 0.0:
             continue

@@ -8,7 +8,12 @@ from typing import Any
 
 import numpy as np
 
-from drake_singular.kernels.layout import NULL_RCOND, PLANE_RCOND, TWIST_NEGLIGIBLE
+from drake_singular.kernels.layout import (
+    NULL_RCOND,
+    PLANE_RCOND,
+    TWIST_NEGLIGIBLE,
+    WITHHELD_FULL_RATIO,
+)
 from drake_singular.singularities import ROTATIONAL, Singularity
 
 
@@ -185,6 +190,25 @@ def type2_target(
     ortho = goal - (base @ goal) * base
     ortho /= np.linalg.norm(ortho)
     return math.cos(max_step) * base + math.sin(max_step) * ortho, alpha, d_perp
+
+
+def withheld_fraction(c: np.ndarray, demand: np.ndarray, turn_speed: float) -> float:
+    """How much (0…1) of the demanded motion ⟂ a rotational Type 2 direction c F* withholds
+    while c turns (turn first, then move; :func:`type2_target`'s alpha with a wider gate on
+    the speed): smoothstep(|c·d|/(0.1|d|) − 1), alpha's own, times smoothstep((|d|/
+    ``turn_speed`` − 1)/9), open from ``turn_speed`` and fully at ``WITHHELD_FULL_RATIO``
+    (10) times it.
+
+    The turning itself switches off as the demand falls from 2× to 1× ``turn_speed``; at the
+    end of a minimum-jerk move that takes a few ticks (the speed ∝ (T − t)²), and what had
+    been withheld came back at once: a 5–12 % torque step in a third of the wrist_random
+    cases. Over the speed's last decade the release takes about three times as long."""
+    nd = float(np.linalg.norm(demand))
+    if nd <= turn_speed:
+        return 0.0
+    x = min(max((nd / turn_speed - 1.0) / (WITHHELD_FULL_RATIO - 1.0), 0.0), 1.0)
+    y = min(max(abs(float(c @ demand)) / (0.1 * nd) - 1.0, 0.0), 1.0)
+    return (x * x * (3.0 - 2.0 * x)) * (y * y * (3.0 - 2.0 * y))
 
 
 def type1_rate_targets(
