@@ -192,3 +192,35 @@ def test_a_turn_whose_command_stops_releases_what_f_star_withheld_smoothly():
     assert m["max_torque_step_ratio"] <= 0.05
     assert m["final_orientation_error_rad"] <= 5e-3
     assert m["max_joint_speed_rad_s"] <= 3.0
+
+
+# ------------------------------------------------------------- the direction task's gains
+def test_a_wrist_direction_is_turned_at_the_orientation_gains(puma):
+    """A rotational direction without a coupling (the wrist) gets the orientation task's
+    k_p, k_d; a translational one (the overhead) and a coupled one keep the direction
+    gains."""
+    import dataclasses
+
+    from drake_singular.laws import chang_khatib as ck
+    from drake_singular.laws.tracking import ControllerGains
+
+    g = ControllerGains(kp_orientation=300.0, kd_orientation=35.0)
+    sings = {s.name: s for s in puma.model.analyze(puma.plant, puma.set(Q), np.zeros(6))}
+    assert ck._direction_gains(sings["wrist"], g) == (300.0, 35.0)
+    assert ck._direction_gains(sings["overhead"], g) == (g.kp_direction, g.kd_direction)
+    coupled = dataclasses.replace(sings["wrist"], coupling=np.ones(3))
+    assert ck._direction_gains(coupled, g) == (g.kp_direction, g.kd_direction)
+
+
+def test_an_elbow_exit_at_the_wrist_lock_keeps_the_orientation():
+    """Closed loop, a sweep exit from the exact elbow + wrist double lock
+    (elbow_wrist_exit, sample 5, posture down): q2 and q3 rotate the hand along the wrist's
+    lost direction from the start, and c, turned at the direction gains (a 0.2 s lag behind
+    its target), let 12.8 mrad of orientation error grow. At the orientation gains it
+    stays within the sweep's 10 mrad, with no step above 5 % and the joints below 3 rad/s."""
+    from test_laws_joint_space import _sweep_case_metrics
+
+    m = _sweep_case_metrics("elbow_wrist_exit", sample=5, posture="down")
+    assert m["max_orientation_error_rad"] <= 0.01
+    assert m["max_torque_step_ratio"] <= 0.05
+    assert m["max_joint_speed_rad_s"] <= 3.0

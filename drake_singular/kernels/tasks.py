@@ -23,8 +23,10 @@ from drake_singular.kernels.layout import (
     DT,
     KD_DIR,
     KD_MEAS,
+    KD_ORI,
     KP_DIR,
     KP_MEAS,
+    KP_ORI,
     MAX_MEAS_ACCEL,
     MAX_MEAS_RATE,
     MAX_TURN_RATE,
@@ -153,7 +155,10 @@ def strategy_tasks(
         new_held[i] = target
         err = target - (c @ target) * c
         Jc = djac[i]
-        cdd = cfg[KP_DIR] * err - cfg[KD_DIR] * (Jc @ v)
+        if rot and not has_coupling(sf, i):  # a wrist: the orientation gains
+            cdd = cfg[KP_ORI] * err - cfg[KD_ORI] * (Jc @ v)
+        else:
+            cdd = cfg[KP_DIR] * err - cfg[KD_DIR] * (Jc @ v)
         for r in range(3):
             st_J[i, r] = Jc[r]
             st_x[i, r] = cdd[r]

@@ -394,8 +394,22 @@ def _type2_task(
                 twist = turn_twist(c, Jc, J)
         target = type2_target(s, held, goal, turn_speed, max_step, twist)[0]
     err = target - (c @ target) * c  # ⟂ c, magnitude sin(angle to target)
-    cdd = gains.kp_direction * err - gains.kd_direction * (Jc @ v)
+    kp, kd = _direction_gains(s, gains)
+    cdd = kp * err - kd * (Jc @ v)
     return Task(Jc, cdd, np.zeros(3), rcond=DIRECTION_RCOND), target, withheld, d_perp
+
+
+def _direction_gains(s: Singularity, gains: ControllerGains) -> tuple[float, float]:
+    """(k_p, k_d) of a Type 2 direction task. A rotational direction without a coupling
+    (a wrist) is turned at the orientation task's gains: its turn makes room for that
+    task, and at the direction gains (a k_d/k_p = 0.2 s lag behind its moving target) the
+    arm's rotation along c outran it (BUILD_NOTES, session 9). A translational one (the
+    overhead's arm plane, turned by the base joint) and a coupled one keep
+    ``kp_direction``/``kd_direction``: at the orientation gains the overhead's turn
+    stepped its torques."""
+    if s.kind == ROTATIONAL and s.coupling is None:
+        return gains.kp_orientation, gains.kd_orientation
+    return gains.kp_direction, gains.kd_direction
 
 
 def _fade_type2(

@@ -26,7 +26,9 @@ class ControllerGains:
         kp_position, kd_position: wrist-centre position (1/s², 1/s).
         kp_orientation, kd_orientation: orientation, error as a rotation vector.
         kp_measure, kd_measure: Type 1 measure sᵢ as a task coordinate.
-        kp_direction, kd_direction: Type 2 singular-direction task.
+        kp_direction, kd_direction: Type 2 singular-direction task of a translational or
+            coupled direction (a rotational one without a coupling, a wrist, is turned at
+            the orientation gains).
         kd_null: joint damping (1/s) in the null space left over by every task.
         blend: β in (0, 1): the singular strategy is fully on for |sᵢ| ≤ β εᵢ and
             blends into full operational-space control up to |sᵢ| = εᵢ.
