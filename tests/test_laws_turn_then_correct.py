@@ -13,6 +13,7 @@ import math
 
 import numpy as np
 import pytest
+from _singular import analytic
 
 from drake_singular.kernels import targets as kt
 from drake_singular.laws.targets import plane_pinv_rows, turn_twist, type2_target
@@ -22,7 +23,7 @@ Q = np.array([0.3, 0.6, -1.0, 0.5, 0.0, 0.2])  # rad, a PUMA posture; q5 set per
 
 
 def _wrist(puma, q):
-    return {s.name: s for s in puma.model.analyze(puma.plant, puma.set(q), np.zeros(6))}["wrist"]
+    return analytic(puma, q)["wrist"]
 
 
 def _hold(s):
@@ -205,7 +206,7 @@ def test_a_wrist_direction_is_turned_at_the_orientation_gains(puma):
     from drake_singular.laws.tracking import ControllerGains
 
     g = ControllerGains(kp_orientation=300.0, kd_orientation=35.0)
-    sings = {s.name: s for s in puma.model.analyze(puma.plant, puma.set(Q), np.zeros(6))}
+    sings = analytic(puma, Q)
     assert ck._direction_gains(sings["wrist"], g) == (300.0, 35.0)
     assert ck._direction_gains(sings["overhead"], g) == (g.kp_direction, g.kd_direction)
     coupled = dataclasses.replace(sings["wrist"], coupling=np.ones(3))

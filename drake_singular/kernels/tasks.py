@@ -78,6 +78,7 @@ def strategy_tasks(
     new_held and the Type 2 fade of F* into ``fade`` (strategy.singularity_torques)."""
     k = sf.shape[0]
     dt = cfg[DT]
+    catchup = (Fstar - A_d) / Kd + V - V_d  # F*'s error-driven twist, K_p e/K_d
     for i in range(k):
         c = _axis(sf, i)
         rot = sf[i, SF_KIND] == 0.0
@@ -93,7 +94,6 @@ def strategy_tasks(
             tgt = t1[i].copy()
             mapped = tgt[0] != 0.0
             if not mapped:
-                catchup = (Fstar - A_d) / Kd + V - V_d
                 type1_rate_targets(c, rot, s, gn, sf[i, SF_REACH], V_d, catchup, cfg, dt, tgt)
             leaving = tgt[2] > 0.0 and abs(s) < 0.1 * eps
             if leaving or s == 0.0:
@@ -142,8 +142,7 @@ def strategy_tasks(
             # the error left along c, in the sense that rotates the hand with it; alpha
             # stays the command's
             quiet = 1.0 - smoothstep(math.sqrt(demand @ demand) / turn_speed - 1.0)
-            catchup = (Fstar[0:3] - A_d[0:3]) / Kd[0:3] + V[0:3] - V_d[0:3]
-            goal = demand - induced + quiet * (c @ catchup) * c
+            goal = demand - induced + quiet * (c @ catchup[0:3]) * c
             has_twist = quiet > 0.0 and math.sqrt(goal @ goal) > turn_speed
             if has_twist:
                 turn_twist(c, djac[i], J, twist)
@@ -155,7 +154,7 @@ def strategy_tasks(
         new_held[i] = target
         err = target - (c @ target) * c
         Jc = djac[i]
-        if rot and not has_coupling(sf, i):  # a wrist: the orientation gains
+        if has_ind:  # rotational, no coupling (a wrist): the orientation gains
             cdd = cfg[KP_ORI] * err - cfg[KD_ORI] * (Jc @ v)
         else:
             cdd = cfg[KP_DIR] * err - cfg[KD_DIR] * (Jc @ v)

@@ -270,6 +270,9 @@ def _strategy_tasks(
     their measures signed by side (:func:`sided_singularities`), for the Type 1 tasks."""
     gains = config.gains
     Kd = per_row(gains.kd_orientation, gains.kd_position)
+    # the saturated error-driven twist in F* (K_p e/K_d), for rate-controlled Type 1
+    # measures and the Type 2 residual turn
+    catchup = (Fstar - desired.A) / Kd + terms.V_WE - desired.V
     new_held = np.zeros((len(sings), 3))
     fade = np.zeros(6)
     tasks = {}
@@ -279,10 +282,9 @@ def _strategy_tasks(
             continue
         if s.type == 1:
             t1 = sided[i]
-            target = _type1_target(t1, terms, Fstar, desired, Kd, config, type1_targets)
+            target = _type1_target(t1, catchup, desired, config, type1_targets)
             tasks[i] = [_type1_task(t1, v, target, gains)]
         else:
-            catchup = (Fstar - desired.A) / Kd + terms.V_WE - desired.V
             task, new_held[i], withheld, d_perp = _type2_task(
                 s, held[i], v, desired.V, config, terms.J, catchup
             )
@@ -293,22 +295,20 @@ def _strategy_tasks(
 
 def _type1_target(
     s: Singularity,
-    terms: OpSpaceTerms,
-    Fstar: np.ndarray,
+    catchup: np.ndarray,
     desired: DesiredMotion,
-    Kd: np.ndarray,
     config: StrategyConfig,
     type1_targets: Type1Targets,
 ) -> tuple[float, float, float]:
-    """(s_d, ṡ_d, s̈_d) of a Type 1 measure: the model's target (or rate control), on
-    the side of the posture, its rate and acceleration bounded (paper §4.2; see
+    """(s_d, ṡ_d, s̈_d) of a Type 1 measure: the model's target (or rate control, with
+    F*'s error-driven twist ``catchup``), on the side of the posture, its rate and
+    acceleration bounded (paper §4.2; see
     :func:`~drake_singular.laws.targets.signed_type1_target`)."""
     gains = config.gains
     X_d, V_d, A_d = desired.X, desired.V, desired.A
     tgt = type1_targets(s.name, X_d.translation(), V_d[3:], A_d[3:], 1.0)
     mapped = tgt is not None
     if tgt is None:
-        catchup = (Fstar - A_d) / Kd + terms.V_WE - V_d
         tgt = type1_rate_targets(s, V_d, catchup, gains, config.dt)
     s_d, sd_d, sdd_d = signed_type1_target(s, tgt, gains, config.postures, mapped)
     if config.velocity_limits is not None:  # leaving at no more than the joints allow
@@ -387,8 +387,8 @@ def _type2_task(
         goal = demand - induced
         twist = None
         if catchup is not None:
-            x = min(max(float(np.linalg.norm(demand)) / turn_speed - 1.0, 0.0), 1.0)
-            quiet = 1.0 - x * x * (3.0 - 2.0 * x)  # 1 − the command's own turning gate
+            # 1 − the command's own turning gate
+            quiet = 1.0 - _smoothstep(float(np.linalg.norm(demand)) / turn_speed - 1.0)
             goal = goal + quiet * float(c @ catchup[:3]) * c
             if quiet > 0.0 and float(np.linalg.norm(goal)) > turn_speed:
                 twist = turn_twist(c, Jc, J)
