@@ -25,11 +25,12 @@ from pydrake.multibody.tree import JacobianWrtVariable
 from drake_singular.experiments.bench.scaling import PLANAR_ROWS, planar_chain
 from drake_singular.kernels import layout as L
 from drake_singular.kernels.coupled import NUM_SF_COLS, SF_COUP, SF_HASCOUP, SF_HASHOLD
-from drake_singular.kernels.numeric import numeric_analysis
+from drake_singular.kernels.numeric import NF_WITHIN, numeric_analysis
 from drake_singular.laws.chang_khatib import ChangKhatibLaw
 from drake_singular.laws.compiled_numeric import CompiledNumericLaw, numeric_constants
 from drake_singular.laws.joint_space import VelocityLimits
 from drake_singular.robots import get_robot
+from drake_singular.singularities.base import CONTROL_RADIUS
 from drake_singular.singularities.numeric import GenericSingularities
 from drake_singular.systems.arguments import controller_setup
 from drake_singular.systems.controller import SingularityController
@@ -146,7 +147,10 @@ def test_compiled_numeric_where_it_applies(arms, puma):
 
 
 # ------------------------------------------------------------------ the analysis kernel
-def _kernel_analysis(model, plant, frame, q, v):
+def _kernel_analysis(model, plant, frame, q, v, *, control=True):
+    """The kernel's analysis and the numpy model's: ``control`` as the controller runs
+    both (the Type test within CONTROL_RADIUS ε, ``analyze_for_control``), else every
+    candidate classified (``analyze``)."""
     ctx = plant.CreateDefaultContext()
     plant.SetPositionsAndVelocities(ctx, np.r_[q, v])
     W = plant.world_frame()
@@ -155,6 +159,10 @@ def _kernel_analysis(model, plant, frame, q, v):
     X = plant.CalcRelativeTransform(ctx, W, frame)
     p_Ep = X.translation() + X.rotation().matrix() @ p
     rows, tpos, rpos, chain, nf, ni = _constants(model, plant, frame)
+    assert nf[NF_WITHIN] == CONTROL_RADIUS
+    if not control:
+        nf = nf.copy()
+        nf[NF_WITHIN] = 0.0
     k, n = len(model.names), plant.num_velocities()
     sf, grad = np.zeros((k, NUM_SF_COLS)), np.zeros((k, n))
     djac, hold = np.zeros((k, 3, n)), np.zeros((k, 3, n))
@@ -162,7 +170,8 @@ def _kernel_analysis(model, plant, frame, q, v):
         np.array(J), p_Ep, np.asarray(v, float), rows, tpos, rpos, chain, nf, ni, sf, grad,
         djac, hold,
     )  # fmt: skip
-    return status, model.analyze(plant, ctx, v), sf, grad, djac, hold
+    analyze = model.analyze_for_control if control else model.analyze
+    return status, analyze(plant, ctx, v), sf, grad, djac, hold
 
 
 def _conditioning(model, plant, frame, q):
@@ -193,19 +202,22 @@ def _constants(model, plant, frame):
     return c
 
 
+@pytest.mark.parametrize("control", [True, False], ids=["for_control", "all_classified"])
 @pytest.mark.parametrize("name", ARMS)
-def test_analysis_kernel_equals_the_numpy_model(arms, name):
+def test_analysis_kernel_equals_the_numpy_model(arms, name, control):
     """Every field of every reported singularity (the turn axis where it is used, inside
     twice the neighbourhood: outside, the leading right vector of ∂u/∂q N may be a near-tie
     of singular values neither law reads), 200 states on and around the locks."""
     arm = arms[name]
     model = GenericSingularities(arm.plant, arm.frame, task_rows=arm.rows)
     rng = np.random.default_rng(12)
-    checked = fallbacks = 0
+    checked = fallbacks = unclassified = 0
     for t in range(200):
         q, _ = arm.snapped(rng)
         v = np.zeros(arm.n) if t % 4 == 0 else rng.normal(0, 0.5, arm.n)
-        status, sings, sf, grad, djac, hold = _kernel_analysis(model, arm.plant, arm.frame, q, v)
+        status, sings, sf, grad, djac, hold = _kernel_analysis(
+            model, arm.plant, arm.frame, q, v, control=control
+        )
         if status:
             fallbacks += 1
             continue
@@ -213,6 +225,9 @@ def test_analysis_kernel_equals_the_numpy_model(arms, name):
         for i, s in enumerate(sings):
             row = sf[i]
             assert row[L.SF_TYPE] == s.type, (name, s.name, q)
+            far = not s.measure < CONTROL_RADIUS * s.epsilon
+            assert (s.type == 0) == (control and far), (s.type, s.measure, s.epsilon)
+            unclassified += s.type == 0
             assert row[L.SF_REACH] == s.reach_sign
             assert row[L.SF_KIND] == (0.0 if s.kind == "rotational" else 1.0)
             assert row[L.SF_EPS] == s.epsilon
@@ -250,6 +265,7 @@ def test_analysis_kernel_equals_the_numpy_model(arms, name):
                 assert err <= tol, (name, s.name, field, err, tol, s.measure, q, got, want)
         checked += 1
     assert checked >= 100, (checked, fallbacks)
+    assert (unclassified > 0) == control, unclassified
 
 
 def test_exact_translational_lock_falls_back(arms, pairs):

@@ -210,3 +210,41 @@ def test_bad_generic_epsilons_are_rejected(puma_plant, value):
         GenericSingularities(
             puma_plant, puma_plant.GetFrameByName("link6"), epsilon_translational=value
         )
+
+
+# ---------------------------------------------------------------- what the controller reads
+def test_analysis_for_control_classifies_only_within_twice_the_neighbourhood(puma):
+    """analyze_for_control = analyze on every field of a singularity with |σ| < 2ε (the
+    controller's CONTROL_RADIUS); beyond, type 0 with the same measure, direction and
+    derivatives and no Type numbers. Random PUMA states (moving), and the held direction
+    the law keeps for an unclassified direction is its axis."""
+    from drake_singular.singularities import CONTROL_RADIUS
+
+    assert CONTROL_RADIUS == 2.0
+    rng = np.random.default_rng(SEED)
+    model, plant = puma.generic, puma.plant
+    near = far = 0
+    for _ in range(40):
+        q = rng.uniform(-1.5, 1.5, 6)
+        q[4] = rng.choice([rng.uniform(-0.2, 0.2), rng.uniform(-1.5, 1.5)])
+        v = rng.normal(0.0, 0.5, 6)
+        ctx = puma.set(q)
+        full = model.analyze(plant, ctx, v)
+        ctrl = model.analyze_for_control(plant, ctx, v)
+        for a, b in zip(full, ctrl, strict=True):
+            assert a.name == b.name and a.measure == b.measure and a.epsilon == b.epsilon
+            assert np.array_equal(a.direction, b.direction)
+            assert np.array_equal(a.gradient, b.gradient)
+            assert np.array_equal(a.direction_jacobian, b.direction_jacobian)
+            assert a.measure_bias == b.measure_bias
+            if a.measure < CONTROL_RADIUS * a.epsilon:
+                near += 1
+                assert b.type == a.type in (1, 2) and b.reach_sign == a.reach_sign
+                for f in ("turn_axis", "coupling", "hold_jacobian"):
+                    x, y = getattr(a, f), getattr(b, f)
+                    assert (x is None) == (y is None) and (x is None or np.array_equal(x, y))
+            else:
+                far += 1
+                assert b.type == 0 and a.type in (1, 2) and b.reach_sign == 0.0
+                assert b.turn_axis is None and b.coupling is None and b.hold_jacobian is None
+    assert near >= 10 and far >= 40, (near, far)

@@ -18,7 +18,9 @@ from the world to E never reach the kernel (:func:`numeric_constants` returns No
 
 Layout: sf (k × ``coupled.NUM_SF_COLS``): the columns of :mod:`.layout` then those of
 :mod:`.coupled` (the coupling, whether a hold_jacobian is given); ``hold`` (k×3×n) the
-hold_jacobian of a Type 2 direction. ``nf`` = [L, ε_t, ε_r, o_ref (3)], ``ni`` = [k_t, k_r].
+hold_jacobian of a Type 2 direction. ``nf`` = [L, ε_t, ε_r, o_ref (3), within], ``ni`` =
+[k_t, k_r]; ``within`` > 0: the Type test only for σ < within·ε (the others type 0, as
+``GenericSingularities.analyze_for_control``), 0: for every candidate (``analyze``).
 """
 
 import math
@@ -44,8 +46,8 @@ from drake_singular.kernels.svd import eigvalsh, gram, svd_full, svd_thin, svd_v
 
 __all__ = ["NF_SIZE", "NUM_SF_COLS", "jacobian_derivatives", "numeric_analysis"]
 
-NF_L, NF_EPS_T, NF_EPS_R, NF_O = 0, 1, 2, 3
-NF_SIZE = 6
+NF_L, NF_EPS_T, NF_EPS_R, NF_O, NF_WITHIN = 0, 1, 2, 3, 6
+NF_SIZE = 7
 
 RANK_RTOL = 1e-9
 DEGENERATE_RTOL = 1e-8
@@ -742,9 +744,11 @@ def numeric_analysis(J6, p_Ep, v, rows, tpos, rpos, chain, nf, ni, sf, grad, dja
     Uv = np.zeros((m_t, m_t))
     Sv = np.zeros(m_t)
     Vvt = np.zeros((m_t, n))
-    if m_t > 0 and k_r > 0:
-        svd_thin(Jv, Uv, Sv, Vvt)
+    have_v = False  # J_v's thin SVD, for the lost wrench, once it is needed
+    within = nf[NF_WITHIN]
     for c in range(k):
+        if within > 0.0 and not sig[c] < within * sf[c, SF_EPS]:
+            continue  # not classified: type 0 (its row has no Type, turn, coupling)
         mask = 1 << c
         nd = 1
         for g in range(k):
@@ -787,6 +791,9 @@ def numeric_analysis(J6, p_Ep, v, rows, tpos, rpos, chain, nf, ni, sf, grad, dja
         else:
             c2d = c2
             if m_t > 0:
+                if not have_v:
+                    svd_thin(Jv, Uv, Sv, Vvt)
+                    have_v = True
                 u = us[c, :m_r].copy()
                 coupling, share, force_turn, exact = _lost_wrench(
                     J, dJ, u, djac[c], N, Tt, Tr, tpos, rpos, L, eps_t, Uv, Sv, Vvt

@@ -85,7 +85,7 @@ def strategy_tasks(
         new_held[i] = 0.0
         st_m[i] = 0
         if weights[i] <= 0.0:
-            if sf[i, SF_TYPE] == 2.0:
+            if sf[i, SF_TYPE] != 1.0:  # Type 2, or 0: not classified
                 new_held[i] = c
             continue
         s, eps = sf[i, SF_MEAS], sf[i, SF_EPS]

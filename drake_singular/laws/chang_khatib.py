@@ -278,7 +278,7 @@ def _strategy_tasks(
     tasks = {}
     for i, s in enumerate(sings):
         if weights[i] <= 0.0:
-            new_held[i] = s.axis if s.type == 2 else 0.0
+            new_held[i] = 0.0 if s.type == 1 else s.axis  # type 2, or 0: not classified
             continue
         if s.type == 1:
             t1 = sided[i]
@@ -839,14 +839,15 @@ class ChangKhatibLaw(TorqueLaw):
 
     def held_without_torques(self, singularities: Sequence[Singularity]) -> np.ndarray | None:
         """When no singularity has a positive strategy weight (|sᵢ| ≥ εᵢ for all), the
-        tick's held directions are each Type 2 direction's current axis (zeros for
-        Type 1), independent of the held input and of the desired motion; else None."""
+        tick's held directions are each Type 2 (or unclassified) direction's current
+        axis (zeros for Type 1), independent of the held input and of the desired
+        motion; else None."""
         beta = self.config.gains.blend
         held = np.zeros((len(singularities), 3))
         for i, s in enumerate(singularities):
             if blend_weight(s.measure, s.epsilon, beta) > 0.0:
                 return None
-            if s.type == 2:
+            if s.type != 1:  # 2, or 0 (not classified)
                 held[i] = s.axis
         return held
 

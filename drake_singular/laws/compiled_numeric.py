@@ -37,12 +37,12 @@ from drake_singular.kernels.buffers import TickBuffers, pack_gains
 from drake_singular.kernels.coupled import NUM_SF_COLS
 from drake_singular.kernels.joint_space import needs_joint_levels as _needs_joint_levels
 from drake_singular.kernels.joint_space import speed_bound_binds as _speed_bound_binds
-from drake_singular.kernels.numeric import NF_SIZE
+from drake_singular.kernels.numeric import NF_SIZE, NF_WITHIN
 from drake_singular.kernels.numeric_tick import FALLBACK, FINITE, PP_SIZE
 from drake_singular.kernels.numeric_tick import numeric_tick as _numeric_tick
 from drake_singular.laws.base import LawSetup
 from drake_singular.laws.compiled import CompiledChangKhatibLaw
-from drake_singular.singularities.base import ROTATIONAL, TRANSLATIONAL
+from drake_singular.singularities.base import CONTROL_RADIUS, ROTATIONAL, TRANSLATIONAL
 from drake_singular.singularities.numeric import GenericSingularities
 
 __all__ = ["CompiledNumericLaw", "NumericTickBuffers", "numeric_constants", "warm_up_numeric"]
@@ -90,6 +90,7 @@ def numeric_constants(model: GenericSingularities, setup: LawSetup) -> tuple | N
     rot_names = [nm for nm in model.names if nm.startswith("rot")]
     nf[2] = model.epsilons[rot_names[0]] if rot_names else 1.0
     nf[3:6] = model._o_ref
+    nf[NF_WITHIN] = CONTROL_RADIUS  # as model.analyze_for_control
     ni = np.array([model._k[TRANSLATIONAL], model._k[ROTATIONAL]], dtype=np.int64)
     ints = (model._rows, model._trans, model._rot, model._serial)
     return tuple(np.array(a, dtype=np.int64).reshape(-1) for a in ints) + (nf, ni)
@@ -250,7 +251,7 @@ def warm_up_numeric() -> float:
     cfg[L.CFG_SIZE :] = 3.0
     consts = (
         np.array([2, 3, 4], np.int64), np.array([1, 2], np.int64), np.array([0], np.int64),
-        np.arange(n, dtype=np.int64), np.array([1.5, 0.04, 0.07, 0.0, 0.0, 0.0]),
+        np.arange(n, dtype=np.int64), np.array([1.5, 0.04, 0.07, 0.0, 0.0, 0.0, 2.0]),
         np.array([1, 1], np.int64),
     )  # fmt: skip
     buf = NumericTickBuffers(n, k)

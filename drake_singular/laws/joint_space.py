@@ -43,6 +43,7 @@ from drake_singular.errors import ConfigurationError
 from drake_singular.laws.base import check_positive
 from drake_singular.laws.targets import blend_weight
 from drake_singular.opspace import mass_matrix_inverse
+from drake_singular.singularities.base import CONTROL_RADIUS
 
 __all__ = [
     "DEFAULT_LIMIT_BUFFER",
@@ -363,13 +364,14 @@ def kept_rows_map(directions: Sequence[np.ndarray], weights: Sequence[float]) ->
 def estimate_weight(measure: float, epsilon: float) -> float:
     """How much of a singularity's lost direction :func:`speed_scale` leaves out of its
     estimate: 1 within the neighbourhood (|s| ≤ ε, where the strategy bounds its own
-    motion), 0 from 2ε on, the strategies' C¹ smoothstep between (on the band [ε, 2ε]).
+    motion), 0 from 2ε on (``singularities.CONTROL_RADIUS``), the strategies' C¹ smoothstep
+    between (on the band [ε, 2ε]).
 
     The band lies outside the neighbourhood so that the estimate never includes a
     nearly lost direction at a small weight: its damped least-squares rate peaks where
     (1 − w)σ ≈ λ, and a weight moving with the hand-over made the scale, and the torque,
     change by 5.6 % of a limit in one tick (the PUMA's elbow-wrist exit in 0.5 s)."""
-    return blend_weight(measure, 2.0 * epsilon, ESTIMATE_BLEND)
+    return blend_weight(measure, CONTROL_RADIUS * epsilon, ESTIMATE_BLEND)
 
 
 def speed_scale(

@@ -13,6 +13,7 @@ directions (Chang & Khatib 1995, section 4).
 """
 
 from drake_singular.singularities.base import (
+    CONTROL_RADIUS,
     ROTATIONAL,
     TRANSLATIONAL,
     Kind,
@@ -38,6 +39,7 @@ from drake_singular.singularities.puma560 import (
 __all__ = [
     "PUMA560_JOINT_NAMES",
     "PUMA560_SINGULARITIES",
+    "CONTROL_RADIUS",
     "is_puma560",
     "ROTATIONAL",
     "TRANSLATIONAL",

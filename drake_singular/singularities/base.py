@@ -40,6 +40,12 @@ class Kind(str, Enum):
         return format(self.value, format_spec)
 
 
+#: The controller reads a singularity's Type and what goes with it (turn axis, reach
+#: sign, coupling, hold_jacobian) only where |sᵢ| < CONTROL_RADIUS·εᵢ: its strategy acts
+#: within εᵢ and its joint-speed estimate (:func:`drake_singular.laws.joint_space.estimate_weight`)
+#: within 2εᵢ. Beyond, a direction is only followed (its held direction is its axis).
+CONTROL_RADIUS = 2.0
+
 #: Aliases of the :class:`Kind` members (the names used before the Enum).
 TRANSLATIONAL = Kind.TRANSLATIONAL
 ROTATIONAL = Kind.ROTATIONAL
@@ -52,7 +58,9 @@ class Singularity:
     Attributes:
         name: e.g. ``"elbow"``.
         type: 1 (the end-effector can be moved along the direction through the
-            null space) or 2 (null-space motion only turns the direction).
+            null space) or 2 (null-space motion only turns the direction); 0 (not
+            classified) only from :meth:`SingularityModel.analyze_for_control`, for a
+            singularity with |sᵢ| ≥ :data:`CONTROL_RADIUS` εᵢ.
         measure: sᵢ(q) (m for translational factors of the PUMA, dimensionless for
             the wrist; the generic model reports a singular value in the same units).
         gradient: ∂sᵢ/∂q (n).
@@ -143,6 +151,16 @@ class SingularityModel(ABC):
         self, plant: MultibodyPlant, context: Any, v: np.ndarray | None = None
     ) -> list[Singularity]:
         """All singularities of the model (active or not), in ``names`` order."""
+
+    def analyze_for_control(
+        self, plant: MultibodyPlant, context: Any, v: np.ndarray | None = None
+    ) -> list[Singularity]:
+        """What the controller reads of :meth:`analyze`: the same list, except that a
+        model may leave the singularities with |sᵢ| ≥ :data:`CONTROL_RADIUS` εᵢ
+        unclassified (``type`` 0, no turn axis, reach sign, coupling or hold_jacobian),
+        where its Type test is costly (:class:`~.numeric.GenericSingularities`). This
+        default returns :meth:`analyze`."""
+        return self.analyze(plant, context, v)
 
     def type1_targets(
         self, name: str, p_d: np.ndarray, v_d: np.ndarray, a_d: np.ndarray, posture: float

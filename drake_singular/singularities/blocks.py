@@ -9,6 +9,7 @@ stated in ``numeric``'s docstring.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -356,6 +357,21 @@ def _block_du(c: Candidate) -> np.ndarray:
     return T.T @ c.du
 
 
+def _unclassified(c: Candidate, epsilon: float) -> Singularity:
+    """Candidate c as a Singularity of type 0 (no Type test: :func:`classify`'s within)."""
+    return Singularity(
+        name=c.name,
+        type=0,
+        measure=c.sigma,
+        gradient=c.grad,
+        epsilon=epsilon,
+        direction=c.B @ c.u,
+        kind=c.kind,
+        direction_jacobian=c.du,
+        measure_bias=c.bias,
+    )
+
+
 def classify(
     J: np.ndarray,
     dJ: np.ndarray,
@@ -367,6 +383,7 @@ def classify(
     *,
     eps_t: float,
     T_t: np.ndarray,
+    within: float | None = None,
 ) -> list[Classified]:
     """The Type test of each candidate against the other active ones (σ < ε).
 
@@ -380,12 +397,18 @@ def classify(
     if c̃2 > max(turn, tol), else Type 2. Also sets each direction's ``coupling``
     (rotational, translational rows present) and, for Type 2, ``hold_jacobian`` =
     ∂c/∂q N Nᵀ. Returns :data:`Classified` per candidate.
+
+    ``within``: classify only the candidates with σ < within·ε; the others get type 0
+    and NaN numbers (``base.CONTROL_RADIUS``: what the controller reads).
     """
     results = []
     cache: dict[tuple[str, ...], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
     m = J.shape[0]
     svd_v = None
     for c in found:
+        if within is not None and not c.sigma < within * epsilons[c.name]:
+            results.append((_unclassified(c, epsilons[c.name]), *(5 * (math.nan,))))
+            continue
         others = [g for g in found if g is not c and g.sigma < epsilons[g.name]]
         key = tuple(sorted([c.name] + [g.name for g in others]))
         if key not in cache:

@@ -50,6 +50,7 @@ from pydrake.multibody.tree import Frame, JacobianWrtVariable
 from drake_singular.errors import ConfigurationError
 from drake_singular.opspace import check_operational_point
 from drake_singular.singularities.base import (
+    CONTROL_RADIUS,
     ROTATIONAL,
     TRANSLATIONAL,
     Kind,
@@ -295,6 +296,14 @@ class GenericSingularities(SingularityModel):
         """
         return [r.singularity for r in self._evaluate(plant, context, v)]
 
+    def analyze_for_control(
+        self, plant: MultibodyPlant, context: Any, v: np.ndarray | None = None
+    ) -> list[Singularity]:
+        """:meth:`analyze` with the Type test (the reduced null spaces, the lost wrench:
+        most of an analysis's cost) only where |σ| < ``CONTROL_RADIUS`` ε, the
+        only singularities whose Type the controller reads; the others have type 0."""
+        return [r.singularity for r in self._evaluate(plant, context, v, CONTROL_RADIUS)]
+
     def type_coefficients(self, plant: MultibodyPlant, context: Any) -> dict[str, TypeCoefficients]:
         """name → the numbers of the Type test at the context's q (see the module doc)."""
         out = {}
@@ -313,17 +322,19 @@ class GenericSingularities(SingularityModel):
         return out
 
     # ------------------------------------------------------------------ internals
-    def _evaluate(self, plant: MultibodyPlant, context: Any, v: Any) -> list[_Evaluation]:
+    def _evaluate(
+        self, plant: MultibodyPlant, context: Any, v: Any, within: float | None = None
+    ) -> list[_Evaluation]:
         self._check_plant(plant)
         q = np.asarray(plant.GetPositions(context), float)
         if v is None:
             v = plant.GetVelocities(context)
         v = np.asarray(v, float).reshape(self._n)
         if self._serial is not None:
-            out = self._evaluate_closed_form(context, v)
+            out = self._evaluate_closed_form(context, v, within)
             if out is not None:
                 return out
-        return self._evaluate_fd(q, v)
+        return self._evaluate_fd(q, v, within)
 
     def _point(self, context: Any) -> np.ndarray:
         W = self._plant.world_frame()
@@ -331,7 +342,9 @@ class GenericSingularities(SingularityModel):
             context, self._frame_E, self._p.reshape(3, 1), W
         ).ravel()
 
-    def _evaluate_closed_form(self, context: Any, v: np.ndarray) -> list[_Evaluation] | None:
+    def _evaluate_closed_form(
+        self, context: Any, v: np.ndarray, within: float | None = None
+    ) -> list[_Evaluation] | None:
         """The closed form (one plant Jacobian and the point); None exactly at a
         translational singularity with a rotational block (the FD fallback's case)."""
         assert self._serial is not None
@@ -361,9 +374,11 @@ class GenericSingularities(SingularityModel):
 
             derive = partial(closed_form_derive, U, S, bd, T, vv)
             found += self._candidates(kind, prefix, blk, p_Ep, derive)
-        return self._classify(J, dJ, found)
+        return self._classify(J, dJ, found, within)
 
-    def _evaluate_fd(self, q: np.ndarray, v: np.ndarray) -> list[_Evaluation]:
+    def _evaluate_fd(
+        self, q: np.ndarray, v: np.ndarray, within: float | None = None
+    ) -> list[_Evaluation]:
         """The finite-difference fallback (:mod:`.finite_differences`)."""
         vnorm = float(np.linalg.norm(v))
         J = self._jacobians(configuration_stack(q, v))
@@ -382,7 +397,7 @@ class GenericSingularities(SingularityModel):
 
             derive = partial(fd_derive, blk, T, vnorm, undefined)
             found += self._candidates(kind, prefix, blk, p_Ep, derive)
-        return self._classify(J[0], dJ, found)
+        return self._classify(J[0], dJ, found, within)
 
     def _candidates(
         self,
@@ -415,13 +430,13 @@ class GenericSingularities(SingularityModel):
             )
         return out
 
-    def _classify(self, J: np.ndarray, dJ: np.ndarray, found: list[Candidate]) -> list[_Evaluation]:
-        """The Type test of each candidate against the other active ones."""
+    def _classify(
+        self, J: np.ndarray, dJ: np.ndarray, found: list[Candidate], within: float | None = None
+    ) -> list[_Evaluation]:
+        """The Type test of each candidate against the other active ones (those with
+        σ < within·ε only, where ``within`` is given)."""
         L, idx = self.characteristic_length, (self._trans, self._rot)
         T_t = self._maps[TRANSLATIONAL][1]
-        return [
-            _Evaluation(*r)
-            for r in classify(
-                J, dJ, found, self.epsilons, L, idx, TYPE_TOL, eps_t=self._eps_t, T_t=T_t
-            )
-        ]
+        args = (J, dJ, found, self.epsilons, L, idx, TYPE_TOL)
+        results = classify(*args, eps_t=self._eps_t, T_t=T_t, within=within)
+        return [_Evaluation(*r) for r in results]

@@ -247,7 +247,7 @@ class CompiledTick:
             # to 1e-9 where both apply, so the hand-over between them is seamless.
             pc, plant = terms_value.plant_context, self._plant
             v = np.array(x[nq:])
-            sings = self._system.singularity_model().analyze(plant, pc, v)
+            sings = self._system.singularity_model().analyze_for_control(plant, pc, v)
             A, b, g, J, Jdotv, X_WE = terms
             R, p_WE = np.array(X_WE[:3, :3]), np.array(X_WE[:3, 3])
             full = OpSpaceTerms(

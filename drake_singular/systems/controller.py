@@ -404,7 +404,9 @@ class SingularityController(LeafSystem):
         holder = abstract_value.get_mutable_value()
         x = np.asarray(self._state_port.Eval(context))
         self._plant.SetPositionsAndVelocities(holder.plant_context, x)
-        holder.result = self._model.analyze(self._plant, holder.plant_context, x[self._nq :])
+        holder.result = self._model.analyze_for_control(
+            self._plant, holder.plant_context, x[self._nq :]
+        )
 
     def _update_held(self, context: Any, state: Any) -> None:
         discrete_state = state.get_mutable_discrete_state()
