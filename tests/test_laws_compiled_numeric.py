@@ -246,7 +246,12 @@ def test_analysis_kernel_equals_the_numpy_model(arms, name, control):
             if s.hold_jacobian is not None:
                 pairs.append(("hold_jacobian", hold[i], s.hold_jacobian))
             if s.turn_axis is not None and s.measure < 2 * s.epsilon:
-                pairs.append(("turn_axis", row[L.SF_TURN : L.SF_TURN + 3], s.turn_axis))
+                # up to its sign: an SVD's leading vector, whose sign rounding may flip
+                # next to a lock (σ = 5e-8), and the law turns ⟂ to it with a sense of
+                # its own (targets.type2_target)
+                axis = row[L.SF_TURN : L.SF_TURN + 3]
+                sense = 1.0 if axis @ s.turn_axis >= 0 else -1.0
+                pairs.append(("turn_axis", sense * axis, s.turn_axis))
             # Conditioning, not arithmetic: w = Aᵀu/σ carries rounding/σ (σ of 1e-8, just
             # above the exact-zero cut, puts 1e-9 on ∂σ/∂q in numpy and the kernel alike;
             # 3.5e-5 at σ = 8.6e-8 on Python 3.12, whose SciPy BLAS differs more),

@@ -8,7 +8,11 @@ signs (:mod:`~drake_singular.singularities.blocks`), σ, ∂σ/∂q, ∂u/∂q a
 perturbation (:mod:`~drake_singular.singularities.perturbation`), the Type test on the
 reduced null space and the lost wrench (coupling, hold_jacobian). Operation for operation
 with the numpy code and numpy's LAPACK (:mod:`.svd`, :mod:`.lapack`), so its directions,
-signs and Types are numpy's and its numbers equal them to rounding (tests/test_kernels_numeric.py).
+signs and Types are numpy's and its numbers equal them to rounding
+(tests/test_laws_compiled_numeric.py). The small matrix products are loops summed in
+order (:func:`_mm`, :func:`_mv`, :func:`_vm`), not BLAS calls: at a chain's sizes a call
+cost more than its product (the analysis of a PUMA tick 44 → 37 µs), and its last bits
+differed from numpy's anyway (numpy multiplies strided views with its own BLAS).
 
 Returns 0, or 1 where the closed form does not apply and the caller must run the numpy
 model: exactly at a translational singularity (σ(J_v) ≤ 1e-8 σ_max(J_v)) when rotational
@@ -41,7 +45,6 @@ from drake_singular.kernels.layout import (
     SF_TURN,
     SF_TYPE,
 )
-from drake_singular.kernels.linalg import matvec
 from drake_singular.kernels.svd import eigvalsh, gram, svd_full, svd_thin, svd_values
 
 __all__ = ["NF_SIZE", "NUM_SF_COLS", "jacobian_derivatives", "numeric_analysis"]
@@ -127,30 +130,43 @@ def _row_norms(M):
 
 @njit(cache=True, error_model="numpy")
 def _mm(A, B):
-    """A @ B with empty dimensions allowed (numba's BLAS call needs them nonzero)."""
-    if A.shape[0] == 0 or A.shape[1] == 0 or B.shape[1] == 0:
-        return np.zeros((A.shape[0], B.shape[1]))
-    return np.ascontiguousarray(A) @ np.ascontiguousarray(B)
+    """A @ B (empty dimensions allowed), summed in order over the inner index: the
+    analysis's products are at most n×n of a chain's joints, where a BLAS call costs
+    more than the product (its sums differ from numpy's in the last bits, as numba's
+    BLAS already did: the analysis equals numpy's to rounding, module docstring)."""
+    m, p, n = A.shape[0], A.shape[1], B.shape[1]
+    out = np.zeros((m, n))
+    for i in range(m):
+        for k in range(p):
+            a = A[i, k]
+            for j in range(n):
+                out[i, j] += a * B[k, j]
+    return out
 
 
 @njit(cache=True, error_model="numpy")
 def _mv(A, x):
-    """A @ x (2-D @ 1-D) as numpy: ddot for one row (kernels.linalg.matvec), else gemv."""
-    if A.shape[1] == 0:
-        return np.zeros(A.shape[0])
-    return matvec(np.ascontiguousarray(A), np.ascontiguousarray(x))
+    """A @ x (2-D @ 1-D), summed in order (as :func:`_mm`)."""
+    m, n = A.shape[0], A.shape[1]
+    out = np.zeros(m)
+    for i in range(m):
+        acc = 0.0
+        for j in range(n):
+            acc += A[i, j] * x[j]
+        out[i] = acc
+    return out
 
 
 @njit(cache=True, error_model="numpy")
 def _vm(x, A):
-    """x @ A (1-D @ 2-D) as numpy: ddot for one column, else gemv."""
-    if A.shape[0] == 0:
-        return np.zeros(A.shape[1])
-    if A.shape[1] == 1:
-        out = np.empty(1)
-        out[0] = np.dot(np.ascontiguousarray(x), np.ascontiguousarray(A[:, 0]))
-        return out
-    return np.ascontiguousarray(x) @ np.ascontiguousarray(A)
+    """x @ A (1-D @ 2-D), summed in order (as :func:`_mm`)."""
+    m, n = A.shape[0], A.shape[1]
+    out = np.zeros(n)
+    for i in range(m):
+        a = x[i]
+        for j in range(n):
+            out[j] += a * A[i, j]
+    return out
 
 
 @njit(cache=True, error_model="numpy")
@@ -166,17 +182,16 @@ def jacobian_derivatives(J6, chain):
     out = np.zeros((n, 6, n))
     for a in range(k):
         ja = chain[a]
-        wa, va = J6[0:3, ja], J6[3:6, ja]
         for b in range(k):
             jb = chain[b]
-            wb, vb = J6[0:3, jb], J6[3:6, jb]
             up = 1.0 if a < b else 0.0
-            ww = _cross(wa, wb)
-            wv = _cross(wa, vb)
-            wvT = _cross(wb, va)
-            for i in range(3):
-                out[ja, i, jb] = ww[i] * up
-                out[ja, 3 + i, jb] = (wv[i] - wvT[i]) * up + wvT[i]
+            for i in range(3):  # the i-th components of wa × wb, wa × vb and wb × va
+                i1, i2 = (i + 1) % 3, (i + 2) % 3
+                ww = J6[i1, ja] * J6[i2, jb] - J6[i2, ja] * J6[i1, jb]
+                wv = J6[i1, ja] * J6[3 + i2, jb] - J6[i2, ja] * J6[3 + i1, jb]
+                wvT = J6[i1, jb] * J6[3 + i2, ja] - J6[i2, jb] * J6[3 + i1, ja]
+                out[ja, i, jb] = ww * up
+                out[ja, 3 + i, jb] = (wv - wvT) * up + wvT
     return out
 
 
@@ -185,12 +200,12 @@ def _bracket_cols(a, b):
     """Column-wise Lie bracket of twists (6×k)."""
     out = np.empty(a.shape)
     for c in range(a.shape[1]):
-        w = _cross(a[0:3, c], b[0:3, c])
-        x = _cross(a[0:3, c], b[3:6, c])
-        y = _cross(b[0:3, c], a[3:6, c])
-        for i in range(3):
-            out[i, c] = w[i]
-            out[3 + i, c] = x[i] - y[i]
+        for i in range(3):  # the i-th components of wa × wb, wa × vb and wb × va
+            i1, i2 = (i + 1) % 3, (i + 2) % 3
+            out[i, c] = a[i1, c] * b[i2, c] - a[i2, c] * b[i1, c]
+            x = a[i1, c] * b[3 + i2, c] - a[i2, c] * b[3 + i1, c]
+            y = b[i1, c] * a[3 + i2, c] - b[i2, c] * a[3 + i1, c]
+            out[3 + i, c] = x - y
     return out
 
 
@@ -221,38 +236,23 @@ def jacobian_second_derivative(J6, chain, v):
     dXv = dX * vc
     ddX = _bracket_cols(_exclusive_cumsum(dXv), X) + _bracket_cols(V, dX)
     pd = _mv(X[3:6], vc)
-    # einsum("ika,k,a->i", wx, pd, vc), wx[i, k, a] = Σⱼ εᵢⱼₖ X[j, a]
+    # einsum("ika,k,a->i", wx, pd, vc), wx[i, k, a] = Σⱼ εᵢⱼₖ X[j, a]: Σₐ vₐ (ωₐ × ṗ)
     s = np.zeros(3)
-    for i in range(3):
-        acc = 0.0
-        for kk in range(3):
-            for a in range(k):
-                w = 0.0
-                for j in range(3):
-                    e = _levi(i, j, kk)
-                    if e != 0.0:
-                        w += e * X[j, a]
-                acc += w * pd[kk] * vc[a]
-        s[i] = acc
+    for a in range(k):
+        for i in range(3):
+            i1, i2 = (i + 1) % 3, (i + 2) % 3
+            s[i] += vc[a] * (X[i1, a] * pd[i2] - X[i2, a] * pd[i1])
     pdd = _mv(dX[3:6], vc) + s
     for c in range(k):
-        c1 = _cross(dX[0:3, c], pd)
-        c2 = _cross(X[0:3, c], pdd)
-        for i in range(3):
-            ddX[3 + i, c] += 2 * c1[i] + c2[i]
+        for i in range(3):  # (dω × ṗ) and (ω × p̈), i-th components
+            i1, i2 = (i + 1) % 3, (i + 2) % 3
+            c1 = dX[i1, c] * pd[i2] - dX[i2, c] * pd[i1]
+            c2 = X[i1, c] * pdd[i2] - X[i2, c] * pdd[i1]
+            ddX[3 + i, c] += 2 * c1 + c2
     out = np.zeros((6, J6.shape[1]))
     for c in range(k):
         out[:, chain[c]] = ddX[:, c]
     return out
-
-
-@njit(cache=True, error_model="numpy")
-def _levi(i, j, k):
-    if (i, j, k) in ((0, 1, 2), (1, 2, 0), (2, 0, 1)):
-        return 1.0
-    if (i, j, k) in ((0, 2, 1), (2, 1, 0), (1, 0, 2)):
-        return -1.0
-    return 0.0
 
 
 # ------------------------------------------------------------------ perturbation.py
@@ -299,9 +299,10 @@ def _drows_of(dJ, idx):
 
 
 @njit(cache=True, error_model="numpy")
-def rotational_derivatives(J, dJ, J2, v, moving, tpos, rpos):
+def rotational_derivatives(J, dJ, J2, v, moving, tpos, rpos, Uv, Sv, Vt):
     """(dA, A2) of the rotational block A = J_ω P (perturbation.rotational_block);
-    A2 zeros when not ``moving``. Returns (dA, A2, ok)."""
+    A2 zeros when not ``moving``. (Uv, Sv, Vt): ``np.linalg.svd`` of J_v (the block
+    SVD's). Returns (dA, A2, ok)."""
     Jw, dJw = _rows_of(J, rpos), _drows_of(dJ, rpos)
     n, m_r = J.shape[1], rpos.shape[0]
     A2 = np.zeros((m_r, n))
@@ -309,13 +310,8 @@ def rotational_derivatives(J, dJ, J2, v, moving, tpos, rpos):
         if moving:
             A2 = _rows_of(J2, rpos)
         return dJw, A2, True
-    Jv, dJv = _rows_of(J, tpos), _drows_of(dJ, tpos)
+    dJv = _drows_of(dJ, tpos)
     r = tpos.shape[0]
-    Uv = np.empty((r, r))
-    Sv = np.empty(r)
-    Vt = np.empty((n, n))
-    if not svd_full(Jv, Uv, Sv, Vt):
-        return dJw, A2, False
     Jp = _mm(np.ascontiguousarray(Vt[:r].T) / Sv, np.ascontiguousarray(Uv.T))
     G = _mm(Uv / Sv**2, np.ascontiguousarray(Uv.T))
     P = gram(Vt[r:], True)  # numpy: Vt[r:].T @ Vt[r:], one buffer: syrk
@@ -705,7 +701,7 @@ def numeric_analysis(J6, p_Ep, v, rows, tpos, rpos, chain, nf, ni, sf, grad, dja
             U, S, T, deg, o = Ut, St, Tt, deg_t, 0
             pos = tpos
         else:
-            dA, A2, ok = rotational_derivatives(J, dJ, J2, v, moving, tpos, rpos)
+            dA, A2, ok = rotational_derivatives(J, dJ, J2, v, moving, tpos, rpos, Ut, St, Vtt)
             if not ok:
                 return 1
             A, U, S, T, deg, o = Ar, Ur, Sr, Tr, deg_r, k_t
