@@ -33,14 +33,14 @@ class NumericPair:
         self.oracle_ticks = 0
         self.ticks = 0
         law = self.compiled.law()
-        needs = law.needs_oracle
+        tick = law.tick_into
 
         def counting(*args):
-            used = needs(*args)
+            used = tick(*args)
             self.oracle_ticks += bool(used)
             return used
 
-        law.needs_oracle = counting  # type: ignore[method-assign]
+        law.tick_into = counting  # type: ignore[method-assign]
 
     @classmethod
     def for_arm(cls, plant, frame, task_rows=None, **kwargs) -> NumericPair:

@@ -2,7 +2,8 @@
 
 :class:`CompiledNumericLaw` is :class:`~drake_singular.laws.chang_khatib.ChangKhatibLaw`
 with :class:`~drake_singular.singularities.numeric.GenericSingularities` whose tick runs
-in numba kernels (:func:`drake_singular.kernels.numeric_tick.numeric_tick`): the model's
+in numba kernels (:func:`drake_singular.kernels.numeric_tick.numeric_step`, one call
+per tick on Drake's arrays, around ``numeric_tick``): the model's
 closed-form analysis from J and Ep, the remembered sides of its unsigned measures, the
 couplings and hold Jacobians of offset wrists, the Type 1 rates bounded by the velocity
 limits, the posture task of a redundant arm, the law. The numpy model and law stay the
@@ -13,7 +14,8 @@ Selected by :meth:`CompiledChangKhatibLaw.from_setup
 ``GenericSingularities`` with closed-form derivatives (a serial chain of revolute and
 prismatic joints from the world to E) built on the controller's plant, frame and point.
 **Fallback** — the controller runs the numpy model and law for the tick
-(:meth:`needs_oracle`), equal to the kernels to 1e-9 where both apply:
+(:meth:`~CompiledNumericLaw.tick_into` returns True), equal to the kernels to 1e-9 where
+both apply:
 
 - the analysis kernel does not apply: exactly at a translational singularity with
   rotational directions reported (σ(J_v) ≤ 1e-8 σ_max: the numpy model's own
@@ -33,12 +35,11 @@ from typing import Any
 import numpy as np
 
 from drake_singular.kernels import layout as L
-from drake_singular.kernels.buffers import TickBuffers, pack_gains
+from drake_singular.kernels.buffers import TickBuffers, pack_gains, pack_joint_check
 from drake_singular.kernels.coupled import NUM_SF_COLS
-from drake_singular.kernels.joint_space import needs_joint_levels as _needs_joint_levels
-from drake_singular.kernels.joint_space import speed_bound_binds as _speed_bound_binds
 from drake_singular.kernels.numeric import NF_SIZE, NF_WITHIN
-from drake_singular.kernels.numeric_tick import FALLBACK, FINITE, PP_SIZE
+from drake_singular.kernels.numeric_tick import FALLBACK, FINITE, NEEDS_ORACLE, PP_SIZE
+from drake_singular.kernels.numeric_tick import numeric_step as _numeric_step
 from drake_singular.kernels.numeric_tick import numeric_tick as _numeric_tick
 from drake_singular.laws.base import LawSetup
 from drake_singular.laws.compiled import CompiledChangKhatibLaw
@@ -49,6 +50,7 @@ __all__ = ["CompiledNumericLaw", "NumericTickBuffers", "numeric_constants", "war
 
 #: The compiled tick (a numba Dispatcher; typed here for the callers).
 numeric_tick: Callable[..., int] = _numeric_tick
+numeric_step: Callable[..., int] = _numeric_step
 
 
 class NumericTickBuffers(TickBuffers):
@@ -136,6 +138,11 @@ class CompiledNumericLaw(CompiledChangKhatibLaw):
         self.check_meas = np.zeros(ne + self.k)
         self.check_eps = np.concatenate([np.ones(ne), self.model_eps])
         self._zero_q = np.zeros(self.n)
+        self._zero_sides = np.zeros(self.k * self.n)
+        self.step_jc = pack_joint_check(
+            False, self.speed_damping, self.lo_edge, self.hi_edge, self.cat_gain,
+            self.cat_max, self.kd_rows, self.check_eps, self.limit_fraction,
+        )  # fmt: skip
 
     def _pack_joint_space(self) -> None:
         # the PUMA law's packing reads εᵢ from its constants' PC_EPS slots
@@ -172,50 +179,40 @@ class CompiledNumericLaw(CompiledChangKhatibLaw):
     def tick_into(  # type: ignore[override]
         self,
         buf: NumericTickBuffers,
+        x: Any,
+        X_d: Any,
+        V_d: Any,
+        A_d: Any,
+        held: Any,
         terms: tuple,
-        q: Any,
-        v: Any,
-        desired: tuple,
-        sides: np.ndarray | None = None,
-        q_nominal: np.ndarray | None = None,
-    ) -> None:
-        """One tick into ``buf`` from the plant terms ``(A, b, g, J, J̇v, R_WE, p_WE)`` of
-        Ep, the state (q, v), ``desired`` = (R_d, p_d, V_d, A_d, held), the remembered
-        sides (k×n) and the nominal posture. ``buf.fallback`` is set where the kernels do
-        not apply (the caller then runs the numpy model and law)."""
-        R_d, p_d, V_d, A_d, held = desired
-        sides = np.zeros((self.k, self.n)) if sides is None else np.array(sides, dtype=float)
+        sides: Any = None,
+        q_nominal: Any = None,
+    ) -> bool:
+        """One tick into ``buf`` in one kernel call
+        (:func:`~drake_singular.kernels.numeric_tick.numeric_step`), on Drake's arrays
+        as the controller reads them: the state x = [q; v], the desired pose X_d as a 4×4
+        matrix, the held directions (k×3) and the remembered sides (k×n) flat or not,
+        ``terms`` = (A, b, g, J, J̇v, X_WE: the 4×4 pose of Ep). Returns whether the tick
+        needs the numpy model and law (module docstring): ``buf.fallback`` where the
+        kernels do not apply, or a joint-space level acts (the speed guard binds, a joint
+        is in its limit buffer, the command scales to the velocity limits: the checks of
+        ``laws.compiled``, on the lost rows with their couplings after the uncontrolled
+        rows)."""
+        # a writeable copy: the posture may be a read-only view (one specialization)
         qn = self._zero_q if q_nominal is None else np.array(q_nominal, dtype=float)
-        status = numeric_tick(
-            *terms, q, v, R_d, p_d, V_d, A_d, held, sides, qn, *self.constants, self.pp,
-            self.cfg, self.postures, self.excluded, self.limits, buf.sf, buf.grad, buf.djac,
-            buf.hold, buf.t1, buf.sides, buf.lost, buf.out,
+        sd = self._zero_sides if sides is None else sides
+        code = numeric_step(
+            x, X_d, V_d, A_d, held, sd, qn, *terms, *self.constants, self.pp, self.cfg,
+            self.postures, self.excluded, self.limits, self.step_jc, self.guard,
+            self.check_dirs, self.check_meas, buf.sf, buf.grad, buf.djac, buf.hold, buf.t1,
+            buf.sides, buf.lost, buf.out,
         )  # fmt: skip
+        status = code & ~NEEDS_ORACLE
         buf.fallback = status == FALLBACK
         buf.finite = status == FINITE
         buf.fault = False
         buf.sides_valid = not buf.fallback
-
-    def needs_oracle(
-        self, buf: Any, q: Any, v: Any, J: Any, Jdotv: Any, V_d: Any, A_d: Any, plant: tuple
-    ) -> bool:
-        """Whether this tick needs the numpy model and law (module docstring); ``plant``:
-        the plant terms (A, b = C v, g = −τ_g), for the speed guard's check."""
-        if buf.fallback:
-            return True
-        A, b, g = plant
-        if _speed_bound_binds(A, b, g, buf.tau_unclipped, v, self.guard):
-            return True
-        ne = self.excluded.shape[0]
-        self.check_dirs[ne:] = buf.lost
-        self.check_meas[ne:] = buf.measures
-        return bool(
-            _needs_joint_levels(
-                q, v, self.lo_edge, self.hi_edge, J, Jdotv, V_d, A_d, buf.task_error,
-                self.cat_gain, self.cat_max, self.kd_rows, self.check_dirs, self.check_meas,
-                self.check_eps, self.limit_fraction, self.speed_damping,
-            )
-        )  # fmt: skip
+        return buf.fallback or bool(code & NEEDS_ORACLE)
 
     def hold_into(self, buf: Any, g: Any, A: Any, v: Any, held: np.ndarray) -> None:
         """The ``on_invalid_input="hold"`` result into buf (the sides are kept)."""
@@ -242,10 +239,13 @@ def warm_up_numeric() -> float:
     J[2, :] = 1.0
     J[3, :], J[4, :] = -y, x
     A = np.asfortranarray(np.eye(n) + 0.1)
-    R, p, z = np.eye(3, order="F"), np.array([x[0], y[0], 0.0]), np.zeros(n)
-    terms = (A, z.copy(), z.copy(), J, np.zeros(6), R, p)
-    held = np.zeros((k, 3))
-    desired = (np.eye(3, order="F"), p.copy(), np.zeros(6), np.zeros(6), held)
+    X, z = np.eye(4, order="F"), np.zeros(n)  # GetAsMatrix4: column-major
+    X[:3, 3] = (x[0], y[0], 0.0)
+    terms = (A, z.copy(), z.copy(), J, np.zeros(6), X)
+    # the held and sides discrete states are read-only, as Drake hands them over
+    held, sides = np.zeros(3 * k), np.zeros(k * n)
+    held.setflags(write=False)
+    sides.setflags(write=False)
     cfg = np.zeros(L.CFG_SIZE + n)
     cfg[: L.CFG_SIZE] = pack_gains(ControllerGains(), 1e-3)
     cfg[L.CFG_SIZE :] = 3.0
@@ -255,11 +255,19 @@ def warm_up_numeric() -> float:
         np.array([1, 1], np.int64),
     )  # fmt: skip
     buf = NumericTickBuffers(n, k)
+    excluded = np.array([0, 1, 5], np.int64)
+    jc = pack_joint_check(
+        False, 1e-3, np.full(n, -3.0), np.full(n, 3.0), np.ones(6), np.ones(2), np.ones(6),
+        np.full(excluded.shape[0] + k, 0.1), np.full(n, 3.0),
+    )  # fmt: skip
+    guard = np.r_[40.0, np.full(n, 2.85)]
+    check_dirs, check_meas = np.zeros((excluded.shape[0] + k, 6)), np.zeros(excluded.shape[0] + k)
     for on in (1.0, 0.0):
         pp = np.array([on, 25.0, 10.0, 0.5])
-        numeric_tick(
-            *terms, q, z + 0.1, *desired, np.zeros((k, n)), q.copy(), *consts, pp, cfg,
-            np.ones(k), np.array([0, 1, 5], np.int64), np.full(n, 100.0), buf.sf, buf.grad,
-            buf.djac, buf.hold, buf.t1, buf.sides, buf.lost, buf.out,
+        numeric_step(
+            np.r_[q, z + 0.1], X.copy(order="F"), np.zeros(6), np.zeros(6), held, sides,
+            q.copy(), *terms, *consts, pp, cfg, np.ones(k), excluded, np.full(n, 100.0), jc,
+            guard, check_dirs, check_meas, buf.sf, buf.grad, buf.djac, buf.hold, buf.t1,
+            buf.sides, buf.lost, buf.out,
         )  # fmt: skip
     return time.perf_counter() - t0

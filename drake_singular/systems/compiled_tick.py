@@ -173,22 +173,6 @@ class CompiledTick:
                 spec.name, size, calcs[spec.name], prerequisites_of_calc=deps
             )
 
-    def _numeric_tick(
-        self, buf: Any, x: Any, M: Any, V_d: Any, A_d: Any, held: Any, terms: tuple, extra: dict
-    ) -> bool:
-        """The numeric model's compiled tick (laws.compiled_numeric) into ``buf``, on the
-        layouts it was compiled for (writeable copies; R and p of Ep split from X_WE);
-        returns whether the tick needs the numpy law."""
-        law, nq = self._law, self._nq
-        A, b, g, J, Jdotv, X_WE = terms
-        q, v = np.array(x[:nq]), np.array(x[nq:])
-        V_d, A_d = np.array(V_d), np.array(A_d)
-        desired = (np.array(M[:3, :3]), np.array(M[:3, 3]), V_d, A_d,
-                   np.array(held).reshape(self._k, 3))  # fmt: skip
-        plant_terms = (A, b, g, J, Jdotv, np.array(X_WE[:3, :3]), np.array(X_WE[:3, 3]))
-        law.tick_into(buf, plant_terms, q, v, desired, **extra)
-        return bool(law.needs_oracle(buf, q, v, J, Jdotv, V_d, A_d, (A, b, g)))
-
     def _calc_terms(self, context: Any, abstract_value: Any) -> None:
         holder = abstract_value.get_mutable_value()
         pc, plant, E, p, W = holder.plant_context, self._plant, self._frame_E, self._p, self._W
@@ -230,12 +214,17 @@ class CompiledTick:
         terms = terms_value.result
         system = self._system
         extra: dict[str, Any] = {}  # the numeric law's remembered sides and nominal posture
-        if system._sides_index is not None:
-            extra["sides"] = system._sides(context)
         if system._nominal_port is not None:
             extra["q_nominal"] = system._nominal_posture(context, x)
         if law.numeric:
-            needs_oracle = self._numeric_tick(buf, x, M, V_d, A_d, held, terms, extra)
+            sides_index = system._sides_index
+            sides = None if sides_index is None else context.get_discrete_state(sides_index)
+            needs_oracle = law.tick_into(
+                buf, x, M, V_d, A_d, held, terms,
+                None if sides is None else sides.get_value(), extra.get("q_nominal"),
+            )  # fmt: skip
+            if needs_oracle and sides is not None:
+                extra["sides"] = system._sides(context)
         else:
             needs_oracle = law.tick_into(
                 buf, x, M, V_d, A_d, held, terms, terms_value.analysis, terms_value.analysed
