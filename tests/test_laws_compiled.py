@@ -234,3 +234,26 @@ def test_held_update_stores_the_numpy_ticks_held_where_a_joint_level_acts(pair, 
     buf = c._compiled.buffers(ctx)
     assert np.any(buf.held != 0.0)
     assert np.array_equal(_updated_held(c, ctx), np.array(buf.held).reshape(-1))
+
+
+def test_the_warm_up_compiles_the_specializations_the_controllers_run():
+    """A fresh process: after ``warm_up()`` (the numba disk cache, filled by the tests
+    before), a tick and a held-direction update of each compiled controller — the PUMA's
+    analytic law, the numeric model on the PUMA, the iiwa 14 with its posture level —
+    add no signature to the kernels they call: the warm-up passes Drake's array layouts
+    (column-major 4×4 poses, read-only discrete states) on this Drake version, so a
+    controller's first tick never compiles."""
+    import json
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    script = Path(__file__).parent / "data" / "warm_up_check.py"
+    done = subprocess.run(
+        [sys.executable, "-W", "ignore", str(script)], capture_output=True, text=True, timeout=600
+    )
+    assert done.returncode == 0, done.stderr[-2000:]
+    out = json.loads(done.stdout.strip().splitlines()[-1])
+    assert out["laws"] == ["CompiledChangKhatibLaw", "CompiledNumericLaw", "CompiledNumericLaw"]
+    assert out["after"] == out["before"], out
+    assert out["before"]["puma_tick"] == 1 and out["before"]["numeric_step"] == 1
