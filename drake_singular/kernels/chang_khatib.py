@@ -22,7 +22,13 @@ from drake_singular.kernels.opspace import osc_torques
 from drake_singular.kernels.puma560 import elbow_targets, puma_analysis
 from drake_singular.kernels.targets import blend_weight, desired_task_acceleration, per_row
 from drake_singular.kernels.tasks import strategy_tasks
-from drake_singular.kernels.tick_check import ANALYSED, FINITE, NEEDS_ORACLE, joint_check
+from drake_singular.kernels.tick_check import (
+    ANALYSED,
+    FINITE,
+    NEEDS_ORACLE,
+    joint_check,
+    split_poses,
+)
 
 
 @njit(cache=True, error_model="numpy")
@@ -180,12 +186,7 @@ def puma_tick(x, X_d, V_d, A_d, held_in, A, b, g, J, Jdotv, X_WE, pc, idx, cfg, 
     p = ws[a + 9 : a + 12]
     q[:] = x[0:nq]
     v[:] = x[nq : nq + n]
-    for i in range(3):
-        p_d[i] = X_d[i, 3]
-        p[i] = X_WE[i, 3]
-        for j in range(3):
-            R_d[i, j] = X_d[i, j]
-            R[i, j] = X_WE[i, j]
+    split_poses(X_d, X_WE, R_d, p_d, R, p)
     for i in range(k):
         for j in range(3):
             held[i, j] = held_in[3 * i + j]

@@ -18,6 +18,7 @@ from drake_singular.kernels.coupled import SF_HASHOLD, apply_sides, lost_rows, p
 from drake_singular.kernels.joint_space import needs_joint_levels, speed_bound_binds
 from drake_singular.kernels.layout import SF_MEAS
 from drake_singular.kernels.numeric import numeric_analysis
+from drake_singular.kernels.tick_check import joint_check_constants, split_poses
 
 #: numeric_tick's return values
 NOT_FINITE, FINITE, FALLBACK = 0, 1, 2
@@ -155,12 +156,7 @@ def numeric_step(
     R = np.empty((3, 3)).T
     p_d = np.empty(3)
     p = np.empty(3)
-    for i in range(3):
-        p_d[i] = X_d[i, 3]
-        p[i] = X_WE[i, 3]
-        for j in range(3):
-            R_d[i, j] = X_d[i, j]
-            R[i, j] = X_WE[i, j]
+    split_poses(X_d, X_WE, R_d, p_d, R, p)
     held = np.empty((k, 3))
     for i in range(k):
         for j in range(3):
@@ -183,13 +179,7 @@ def numeric_step(
     for i in range(k):
         check_dirs[ne + i] = lost[i]
         check_meas[ne + i] = out[o_me + i]
-    nlf = int(jc[2])
-    a = 3
-    lo, hi = jc[a : a + n], jc[a + n : a + 2 * n]
-    a += 2 * n
-    cat_gain, cat_max, kd = jc[a : a + 6], jc[a + 6 : a + 8], jc[a + 8 : a + 14]
-    a += 14
-    eps, lf = jc[a : a + ne + k], jc[a + ne + k : a + ne + k + nlf]
+    lo, hi, cat_gain, cat_max, kd, eps, lf = joint_check_constants(jc, n, ne + k)
     e = out[3 * n : 3 * n + 6]
     if needs_joint_levels(q, v, lo, hi, J, Jdotv, V_d, A_d, e, cat_gain, cat_max, kd,
                           check_dirs, check_meas, eps, lf, jc[1]):  # fmt: skip

@@ -27,6 +27,30 @@ NEEDS_ORACLE = 2  # a joint-space level acts: the numpy law runs this tick
 
 
 @njit(cache=True, error_model="numpy")
+def joint_check_constants(jc, n, m):
+    """Views of ``jc`` (module docstring) for n joints and m directions: (lo_edge, hi_edge,
+    cat_gain, cat_max, kd_rows, eps, limit_fraction)."""
+    nlf = int(jc[2])
+    a = 3
+    lo, hi = jc[a : a + n], jc[a + n : a + 2 * n]
+    a += 2 * n
+    cat_gain, cat_max, kd = jc[a : a + 6], jc[a + 6 : a + 8], jc[a + 8 : a + 14]
+    a += 14
+    return lo, hi, cat_gain, cat_max, kd, jc[a : a + m], jc[a + m : a + m + nlf]
+
+
+@njit(cache=True, error_model="numpy")
+def split_poses(X_d, X_WE, R_d, p_d, R, p):
+    """The rotations and translations of the 4×4 poses X_d and X_WE into R_d, p_d, R, p."""
+    for i in range(3):
+        p_d[i] = X_d[i, 3]
+        p[i] = X_WE[i, 3]
+        for j in range(3):
+            R_d[i, j] = X_d[i, j]
+            R[i, j] = X_WE[i, j]
+
+
+@njit(cache=True, error_model="numpy")
 def joint_check(jc, q, v, J, Jdotv, V_d, A_d, out, n, k):
     """Whether the tick in ``out`` needs the joint-space levels (``needs_oracle`` of
     laws.compiled: the Type 1 rate bound with a weight > 0, a joint in its limit
@@ -37,13 +61,7 @@ def joint_check(jc, q, v, J, Jdotv, V_d, A_d, out, n, k):
         for i in range(k):
             if out[o_me + 2 * k + i] > 0.0:
                 return True
-    nlf = int(jc[2])
-    a = 3
-    lo, hi = jc[a : a + n], jc[a + n : a + 2 * n]
-    a += 2 * n
-    cat_gain, cat_max, kd = jc[a : a + 6], jc[a + 6 : a + 8], jc[a + 8 : a + 14]
-    a += 14
-    eps, lf = jc[a : a + k], jc[a + k : a + k + nlf]
+    lo, hi, cat_gain, cat_max, kd, eps, lf = joint_check_constants(jc, n, k)
     e = out[3 * n : 3 * n + 6]
     dirs = out[o_me + 3 * k : o_me + 9 * k].reshape((k, 6))
     measures = out[o_me : o_me + k]
