@@ -239,8 +239,11 @@ def test_analysis_kernel_equals_the_numpy_model(arms, name, control):
                 ("bias", row[L.SF_BIAS], s.measure_bias),
                 ("direction", row[L.SF_DIR : L.SF_DIR + 6], s.direction),
                 ("gradient", grad[i], s.gradient),
-                ("direction_jacobian", djac[i], s.direction_jacobian),
             ]
+            if s.direction_jacobian is None:  # unclassified: the kernel skips it too
+                assert s.type == 0 and not np.any(djac[i]) and row[L.SF_BIAS] == 0.0
+            else:
+                pairs.append(("direction_jacobian", djac[i], s.direction_jacobian))
             if s.coupling is not None:
                 pairs.append(("coupling", row[SF_COUP : SF_COUP + 3], s.coupling))
             if s.hold_jacobian is not None:

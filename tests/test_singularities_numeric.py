@@ -216,8 +216,8 @@ def test_bad_generic_epsilons_are_rejected(puma_plant, value):
 def test_analysis_for_control_classifies_only_within_twice_the_neighbourhood(puma):
     """analyze_for_control = analyze on every field of a singularity with |σ| < 2ε (the
     controller's CONTROL_RADIUS); beyond, type 0 with the same measure, direction and
-    derivatives and no Type numbers. Random PUMA states (moving), and the held direction
-    the law keeps for an unclassified direction is its axis."""
+    gradient, no Type numbers, no direction Jacobian and a zero measure bias. Random PUMA
+    states, moving."""
     from drake_singular.singularities import CONTROL_RADIUS
 
     assert CONTROL_RADIUS == 2.0
@@ -235,10 +235,10 @@ def test_analysis_for_control_classifies_only_within_twice_the_neighbourhood(pum
             assert a.name == b.name and a.measure == b.measure and a.epsilon == b.epsilon
             assert np.array_equal(a.direction, b.direction)
             assert np.array_equal(a.gradient, b.gradient)
-            assert np.array_equal(a.direction_jacobian, b.direction_jacobian)
-            assert a.measure_bias == b.measure_bias
             if a.measure < CONTROL_RADIUS * a.epsilon:
                 near += 1
+                assert np.array_equal(a.direction_jacobian, b.direction_jacobian)
+                assert a.measure_bias == b.measure_bias
                 assert b.type == a.type in (1, 2) and b.reach_sign == a.reach_sign
                 for f in ("turn_axis", "coupling", "hold_jacobian"):
                     x, y = getattr(a, f), getattr(b, f)
@@ -247,4 +247,5 @@ def test_analysis_for_control_classifies_only_within_twice_the_neighbourhood(pum
                 far += 1
                 assert b.type == 0 and a.type in (1, 2) and b.reach_sign == 0.0
                 assert b.turn_axis is None and b.coupling is None and b.hold_jacobian is None
+                assert b.direction_jacobian is None and b.measure_bias == 0.0
     assert near >= 10 and far >= 40, (near, far)

@@ -335,17 +335,39 @@ def rotational_derivatives(J, dJ, J2, v, moving, tpos, rpos, Uv, Sv, Vt):
 
 
 @njit(cache=True, error_model="numpy")
-def vector_derivatives(U, S, A, dA, A2, u, own_lo, own_hi, degenerate, v, moving):
+def vector_derivatives(U, S, A, dA, A2, u, own_lo, own_hi, degenerate, v, moving, limit):
     """(σ, ∂σ/∂q, ∂u/∂q (m_b×n), σ'') of the left singular vector u of A
-    (perturbation.vector_derivatives); ``own`` the U columns own_lo..own_hi−1."""
+    (perturbation.vector_derivatives); ``own`` the U columns own_lo..own_hi−1. Where
+    σ ≥ ``limit`` (a direction the controller does not classify) only σ and ∂σ/∂q:
+    ∂u/∂q zeros and σ'' 0, as ``blocks.classify``'s unclassified directions."""
     n, mb = A.shape[1], U.shape[0]
-    g = _mv(np.ascontiguousarray(A.T), u)
+    AT = np.ascontiguousarray(A.T)
+    g = _mv(AT, u)
     sigma = _norm(g)
     dAtu = np.empty((n, n))
     for j in range(n):
         dAtu[j] = _vm(u, dA[j])
+    W = np.zeros((n, 0))
+    if degenerate:
+        nnz = 0
+        for c in range(S.shape[0]):
+            if not (own_lo <= c < own_hi) and S[c] > 0:
+                nnz += 1
+        Unz = np.empty((mb, nnz))
+        Snz = np.empty(nnz)
+        c2 = 0
+        for c in range(S.shape[0]):
+            if not (own_lo <= c < own_hi) and S[c] > 0:
+                Unz[:, c2] = U[:, c]
+                Snz[c2] = S[c]
+                c2 += 1
+        W = _mm(AT, Unz) / Snz
+        grad = _row_norms(dAtu - _mm(_mm(dAtu, W), np.ascontiguousarray(W.T)))
+    else:
+        grad = _mv(dAtu, g / sigma)
+    if not sigma < limit:
+        return sigma, grad, np.zeros((mb, n)), 0.0
     Mu = np.empty((n, mb))
-    AT = np.ascontiguousarray(A.T)
     t2 = _mm(dAtu, AT)
     for j in range(n):
         Mu[j] = _mv(dA[j], g) + t2[j]
@@ -369,24 +391,6 @@ def vector_derivatives(U, S, A, dA, A2, u, own_lo, own_hi, degenerate, v, moving
     for a in range(nkeep):
         inner[a] = inner[a] / den[a]
     du = _mm(Uo, inner)
-    W = np.zeros((n, 0))
-    if degenerate:
-        nnz = 0
-        for c in range(S.shape[0]):
-            if not (own_lo <= c < own_hi) and S[c] > 0:
-                nnz += 1
-        Unz = np.empty((mb, nnz))
-        Snz = np.empty(nnz)
-        c2 = 0
-        for c in range(S.shape[0]):
-            if not (own_lo <= c < own_hi) and S[c] > 0:
-                Unz[:, c2] = U[:, c]
-                Snz[c2] = S[c]
-                c2 += 1
-        W = _mm(AT, Unz) / Snz
-        grad = _row_norms(dAtu - _mm(_mm(dAtu, W), np.ascontiguousarray(W.T)))
-    else:
-        grad = _mv(dAtu, g / sigma)
     bias = 0.0
     if moving:
         A1 = _along(v, dA)
@@ -620,7 +624,7 @@ def numeric_analysis(J6, p_Ep, v, rows, tpos, rpos, chain, nf, ni, sf, grad, dja
     m_t, m_r = tpos.shape[0], rpos.shape[0]
     k_t, k_r = ni[0], ni[1]
     k = k_t + k_r
-    L, eps_t, eps_r = nf[NF_L], nf[NF_EPS_T], nf[NF_EPS_R]
+    L, eps_t, eps_r, within = nf[NF_L], nf[NF_EPS_T], nf[NF_EPS_R], nf[NF_WITHIN]
     J = _rows_of(J6, rows)
     dJ6 = jacobian_derivatives(J6, chain)
     dJ = np.empty((n, m, n))
@@ -696,23 +700,35 @@ def numeric_analysis(J6, p_Ep, v, rows, tpos, rpos, chain, nf, ni, sf, grad, dja
         kb = k_t if trans else k_r
         if kb == 0:
             continue
+        # σ ≥ limit: not classified, so no ∂u/∂q or σ'' (vector_derivatives)
+        limit = within * (eps_t if trans else eps_r) if within > 0.0 else np.inf
         if trans:
             A, dA, A2 = Jv, _drows_of(dJ, tpos), _rows_of(J2, tpos)
             U, S, T, deg, o = Ut, St, Tt, deg_t, 0
             pos = tpos
         else:
-            dA, A2, ok = rotational_derivatives(J, dJ, J2, v, moving, tpos, rpos, Ut, St, Vtt)
-            if not ok:
-                return 1
             A, U, S, T, deg, o = Ar, Ur, Sr, Tr, deg_r, k_t
             pos = rpos
         r = S.shape[0]
         base = _base_vectors(trans, U, r, deg, kb, T, outward, A)
+        if not trans:
+            # the rotational block's second derivative only feeds σ'' of classified ones
+            near = False
+            AT = np.ascontiguousarray(A.T)
+            for i in range(kb):
+                near = near or _norm(_mv(AT, base[i].copy())) < limit
+            dA, A2, ok = rotational_derivatives(
+                J, dJ, J2, v, moving and near, tpos, rpos, Ut, St, Vtt
+            )
+            if not ok:
+                return 1
         for i in range(kb):
             u = base[i].copy()
             degenerate = i < deg
             lo, hi = (r - deg, r) if degenerate else (r - 1 - i, r - i)
-            s, gr, du, bias = vector_derivatives(U, S, A, dA, A2, u, lo, hi, degenerate, v, moving)
+            s, gr, du, bias = vector_derivatives(
+                U, S, A, dA, A2, u, lo, hi, degenerate, v, moving, limit
+            )
             c = o + i
             sig[c] = s
             grad[c] = gr
@@ -741,7 +757,6 @@ def numeric_analysis(J6, p_Ep, v, rows, tpos, rpos, chain, nf, ni, sf, grad, dja
     Sv = np.zeros(m_t)
     Vvt = np.zeros((m_t, n))
     have_v = False  # J_v's thin SVD, for the lost wrench, once it is needed
-    within = nf[NF_WITHIN]
     for c in range(k):
         if within > 0.0 and not sig[c] < within * sf[c, SF_EPS]:
             continue  # not classified: type 0 (its row has no Type, turn, coupling)

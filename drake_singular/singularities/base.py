@@ -157,9 +157,10 @@ class SingularityModel(ABC):
     ) -> list[Singularity]:
         """What the controller reads of :meth:`analyze`: the same list, except that a
         model may leave the singularities with |sᵢ| ≥ :data:`CONTROL_RADIUS` εᵢ
-        unclassified (``type`` 0, no turn axis, reach sign, coupling or hold_jacobian),
-        where its Type test is costly (:class:`~.numeric.GenericSingularities`). This
-        default returns :meth:`analyze`."""
+        unclassified (``type`` 0, no turn axis, reach sign, coupling, hold_jacobian or
+        direction_jacobian, measure_bias 0: what only the strategy within εᵢ reads),
+        where they are costly (:class:`~.numeric.GenericSingularities`). This default
+        returns :meth:`analyze`."""
         return self.analyze(plant, context, v)
 
     def type1_targets(

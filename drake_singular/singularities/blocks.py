@@ -358,7 +358,9 @@ def _block_du(c: Candidate) -> np.ndarray:
 
 
 def _unclassified(c: Candidate, epsilon: float) -> Singularity:
-    """Candidate c as a Singularity of type 0 (no Type test: :func:`classify`'s within)."""
+    """Candidate c as a Singularity of type 0 (no Type test: :func:`classify`'s within):
+    its measure, gradient and direction; no direction Jacobian and a zero measure bias,
+    which only the strategy within ε reads (the compiled analysis skips them)."""
     return Singularity(
         name=c.name,
         type=0,
@@ -367,8 +369,6 @@ def _unclassified(c: Candidate, epsilon: float) -> Singularity:
         epsilon=epsilon,
         direction=c.B @ c.u,
         kind=c.kind,
-        direction_jacobian=c.du,
-        measure_bias=c.bias,
     )
 
 

@@ -301,7 +301,9 @@ class GenericSingularities(SingularityModel):
     ) -> list[Singularity]:
         """:meth:`analyze` with the Type test (the reduced null spaces, the lost wrench:
         most of an analysis's cost) only where |σ| < ``CONTROL_RADIUS`` ε, the
-        only singularities whose Type the controller reads; the others have type 0."""
+        only singularities whose Type the controller reads; the others have type 0, no
+        direction Jacobian and a zero measure bias (the compiled analysis skips ∂u/∂q
+        and σ'' there)."""
         return [r.singularity for r in self._evaluate(plant, context, v, CONTROL_RADIUS)]
 
     def type_coefficients(self, plant: MultibodyPlant, context: Any) -> dict[str, TypeCoefficients]:
