@@ -40,7 +40,6 @@ from drake_singular.kernels.coupled import NUM_SF_COLS
 from drake_singular.kernels.numeric import NF_SIZE, NF_WITHIN
 from drake_singular.kernels.numeric_tick import FALLBACK, FINITE, NEEDS_ORACLE, PP_SIZE
 from drake_singular.kernels.numeric_tick import numeric_step as _numeric_step
-from drake_singular.kernels.numeric_tick import numeric_tick as _numeric_tick
 from drake_singular.laws.base import LawSetup
 from drake_singular.laws.compiled import CompiledChangKhatibLaw
 from drake_singular.singularities.base import CONTROL_RADIUS, ROTATIONAL, TRANSLATIONAL
@@ -49,7 +48,6 @@ from drake_singular.singularities.numeric import GenericSingularities
 __all__ = ["CompiledNumericLaw", "NumericTickBuffers", "numeric_constants", "warm_up_numeric"]
 
 #: The compiled tick (a numba Dispatcher; typed here for the callers).
-numeric_tick: Callable[..., int] = _numeric_tick
 numeric_step: Callable[..., int] = _numeric_step
 
 

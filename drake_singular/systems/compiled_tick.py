@@ -217,12 +217,11 @@ class CompiledTick:
         if system._nominal_port is not None:
             extra["q_nominal"] = system._nominal_posture(context, x)
         if law.numeric:
-            sides_index = system._sides_index
-            sides = None if sides_index is None else context.get_discrete_state(sides_index)
+            index = system._sides_index  # the remembered sides, flat (the kernel's layout)
+            sides = None if index is None else context.get_discrete_state(index).get_value()
             needs_oracle = law.tick_into(
-                buf, x, M, V_d, A_d, held, terms,
-                None if sides is None else sides.get_value(), extra.get("q_nominal"),
-            )  # fmt: skip
+                buf, x, M, V_d, A_d, held, terms, sides, extra.get("q_nominal")
+            )
             if needs_oracle and sides is not None:
                 extra["sides"] = system._sides(context)
         else:
