@@ -30,6 +30,12 @@ PLANE_RCOND = 1e-12
 #: A rotational Type 2 direction's F* withholds the demanded motion ⟂ c fully once the
 #: demand is this many times turn_angular_speed (laws.targets.withheld_fraction).
 WITHHELD_FULL_RATIO = 10.0
+#: A mapped Type 1 target's filter changes its acceleration by at most this many times
+#: a_max·k_d per second (laws.targets.filtered_type1_target). Measured on puma_space's
+#: elbow families: at 0.5 and 1 the filter lagged fast exits from the exact lock (grid_elbow
+#: 42 → 32 of 48 passing); at 4 and 6 the re-entries of an over-reach stepped the torque
+#: again (elbow_overreach 22 → 19 → 10 of 50); at 2 every family passed as before or more.
+TYPE1_FILTER_JERK = 2.0
 
 SF_MEAS = 0  # sᵢ (m or dimensionless)
 SF_EPS = 1  # εᵢ

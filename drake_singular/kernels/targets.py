@@ -22,6 +22,7 @@ from drake_singular.kernels.layout import (
     NULL_RCOND,
     PLANE_RCOND,
     TWIST_NEGLIGIBLE,
+    TYPE1_FILTER_JERK,
     WITHHELD_FULL_RATIO,
 )
 from drake_singular.kernels.svd import svd_full
@@ -259,3 +260,32 @@ def type1_rate_targets(axis, rotational, measure, grad_norm, reach, V_d, catchup
         t1[1], t1[2], t1[3] = (1.0 - x) * m, 0.0, 0.0
     else:
         t1[1], t1[2], t1[3] = m, 0.0, 0.0
+
+
+@njit(cache=True, error_model="numpy")
+def filtered_type1_target(previous, s_d, sd_d, sdd_d, side, a_max, kp, kd, dt):
+    """laws.targets.filtered_type1_target: (s_f, ṡ_f, s̈_f), the mapped Type 1 target
+    (s_d, ṡ_d, s̈_d) followed from ``previous`` (zeros: none yet) with the acceleration's
+    rate bounded by TYPE1_FILTER_JERK·a_max·k_d, not crossing the lock from ``side``."""
+    s_f, v_f, a_f = previous[0], previous[1], previous[2]
+    if s_f == 0.0 and v_f == 0.0 and a_f == 0.0:
+        return s_d, sd_d, sdd_d
+    a = sdd_d + kd * (sd_d - v_f) + kp * (s_d - s_f)
+    step = TYPE1_FILTER_JERK * a_max * kd * dt
+    a = min(max(a, a_f - step), a_f + step)
+    v = v_f + a * dt
+    s = s_f + v_f * dt + 0.5 * a * dt * dt
+    if side * s_f >= 0.0 and side * s < 0.0:
+        s, v, a = 0.0, 0.0, side * max(side * a, 0.0)
+    return s, v, a
+
+
+@njit(cache=True, error_model="numpy")
+def target_side(s_d, measure, posture):
+    """laws.chang_khatib._target_side: ±1, the side of s_d (at 0, the measure's; at the
+    lock, the posture's)."""
+    if s_d != 0.0:
+        return 1.0 if s_d > 0.0 else -1.0
+    if measure != 0.0:
+        return 1.0 if measure > 0.0 else -1.0
+    return 1.0 if posture >= 0.0 else -1.0

@@ -42,7 +42,9 @@ from drake_singular.kernels.layout import (
     TURN_LIN_SPEED,
 )
 from drake_singular.kernels.targets import (
+    filtered_type1_target,
     smoothstep,
+    target_side,
     turn_twist,
     type1_rate_targets,
     type2_target,
@@ -119,6 +121,12 @@ def strategy_tasks(
                     ff = min(1.0, 0.5 * cfg[KD_MEAS] * abs(s_d) / rate)
                     sd_d, sdd_d = ff * sd_d, ff * sdd_d
             sd_d, sdd_d = rate_limited(grad[i], sd_d, sdd_d, cfg)
+            if mapped:  # its filter's state (s_f, ṡ_f, s̈_f), in its held slot
+                side = target_side(s_d, s, postures[i])
+                s_d, sd_d, sdd_d = filtered_type1_target(
+                    held[i], s_d, sd_d, sdd_d, side, a_max, cfg[KP_MEAS], cfg[KD_MEAS], dt
+                )
+                new_held[i, 0], new_held[i, 1], new_held[i, 2] = s_d, sd_d, sdd_d
             s_dot = grad[i] @ v
             st_J[i, 0] = grad[i]
             st_x[i, 0] = sdd_d + cfg[KD_MEAS] * (sd_d - s_dot) + cfg[KP_MEAS] * (s_d - s)

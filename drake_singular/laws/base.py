@@ -57,7 +57,7 @@ class TickResult:
     active: np.ndarray
     weights: np.ndarray
     directions: np.ndarray  # k×6
-    held: np.ndarray  # k×3, Type 2 directions to hold (zeros for Type 1)
+    held: np.ndarray  # k×3: Type 2 directions to hold, a mapped Type 1's target filter
     finite: bool = True
     fault: bool = False  # set by the controller when a bad input was replaced
     sides: np.ndarray | None = None  # k×n remembered sides of unsigned measures, or None

@@ -53,6 +53,7 @@ from drake_singular.laws.joint_space import (
 )
 from drake_singular.laws.targets import (
     blend_weight,
+    filtered_type1_target,
     induced_rotation,
     lost_rate,
     lost_row,
@@ -90,6 +91,7 @@ __all__ = [
     "desired_task_acceleration",
     "pose_error",
     "rotation_error",
+    "filtered_type1_target",
     "signed_type1_target",
     "singularity_torques",
     "type1_rate_targets",
@@ -152,7 +154,9 @@ def singularity_torques(
         sings: the model's singularities at this state, in model order.
         X_desired, V_desired, A_desired: desired pose, twist ``[ω; v]`` and spatial
             acceleration ``[α; a]`` of the operational point, in W.
-        held: k×3 directions held by Type 2 singularities (zeros if none yet).
+        held: k×3: the directions held by Type 2 singularities, and a mapped Type 1
+            target's filter state (s_f, ṡ_f, s̈_f) (:func:`filtered_type1_target`); zeros
+            if none yet.
         config: gains and postures.
         type1_targets: callable(name, p_d, v_d, a_d, posture) -> (s_d, ṡ_d, s̈_d) or None.
         effort_limits: |τᵢ| limits (N·m), generalized-force order.
@@ -282,7 +286,18 @@ def _strategy_tasks(
             continue
         if s.type == 1:
             t1 = sided[i]
-            target = _type1_target(t1, catchup, desired, config, type1_targets)
+            target, mapped = _type1_target(t1, catchup, desired, config, type1_targets)
+            if mapped:  # its filter's state (s_f, ṡ_f, s̈_f), in its held slot
+                target = filtered_type1_target(
+                    held[i],
+                    target,
+                    _target_side(t1, target[0], config.postures),
+                    gains.max_measure_accel * float(np.linalg.norm(t1.gradient)),
+                    gains.kp_measure,
+                    gains.kd_measure,
+                    config.dt,
+                )
+                new_held[i] = target
             tasks[i] = [_type1_task(t1, v, target, gains)]
         else:
             task, new_held[i], withheld, d_perp = _type2_task(
@@ -299,10 +314,10 @@ def _type1_target(
     desired: DesiredMotion,
     config: StrategyConfig,
     type1_targets: Type1Targets,
-) -> tuple[float, float, float]:
-    """(s_d, ṡ_d, s̈_d) of a Type 1 measure: the model's target (or rate control, with
-    F*'s error-driven twist ``catchup``), on the side of the posture, its rate and
-    acceleration bounded (paper §4.2; see
+) -> tuple[tuple[float, float, float], bool]:
+    """((s_d, ṡ_d, s̈_d), mapped) of a Type 1 measure: the model's target (mapped) or
+    rate control, with F*'s error-driven twist ``catchup``, on the side of the posture,
+    its rate and acceleration bounded (paper §4.2; see
     :func:`~drake_singular.laws.targets.signed_type1_target`)."""
     gains = config.gains
     X_d, V_d, A_d = desired.X, desired.V, desired.A
@@ -315,7 +330,16 @@ def _type1_target(
         k = measure_rate_scale(s.gradient, sd_d, config.velocity_limits)
         if k < 1.0:
             sd_d, sdd_d = k * sd_d, k * k * sdd_d
-    return s_d, sd_d, sdd_d
+    return (s_d, sd_d, sdd_d), mapped
+
+
+def _target_side(s: Singularity, s_d: float, postures: dict) -> float:
+    """±1: the side of the lock of a Type 1 target s_d (at s_d = 0, the arm's; at the
+    lock, the posture's)."""
+    for x in (s_d, s.measure):
+        if x != 0.0:
+            return 1.0 if x > 0.0 else -1.0
+    return 1.0 if float(postures.get(s.name, 1.0)) >= 0.0 else -1.0
 
 
 def _type1_task(

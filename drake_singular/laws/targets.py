@@ -12,6 +12,7 @@ from drake_singular.kernels.layout import (
     NULL_RCOND,
     PLANE_RCOND,
     TWIST_NEGLIGIBLE,
+    TYPE1_FILTER_JERK,
     WITHHELD_FULL_RATIO,
 )
 from drake_singular.singularities import ROTATIONAL, Singularity
@@ -309,3 +310,50 @@ def signed_type1_target(
             fade = min(1.0, 0.5 * gains.kd_measure * abs(s_d) / rate)
             sd_d, sdd_d = fade * sd_d, fade * sdd_d
     return s_d, sd_d, sdd_d
+
+
+def filtered_type1_target(
+    previous: np.ndarray,
+    target: tuple[float, float, float],
+    side: float,
+    a_max: float,
+    kp: float,
+    kd: float,
+    dt: float,
+) -> tuple[float, float, float]:
+    """(s_f, ṡ_f, s̈_f): a mapped Type 1 target ``target`` (s_d, ṡ_d, s̈_d) followed by a
+    second-order filter with memory, ``previous`` being the last tick's (s_f, ṡ_f, s̈_f)
+    (zeros: none yet, entering the neighbourhood; then ``target`` itself). Its
+    acceleration tracks the target at the measure task's gains ``kp``, ``kd`` with s̈_d
+    fed forward, and changes by at most :data:`TYPE1_FILTER_JERK` ``a_max k_d`` per
+    second (``a_max``: :func:`signed_type1_target`'s bound, max_measure_accel·|∇sᵢ|).
+
+    The bounds of :func:`signed_type1_target` are functions of the current target alone,
+    and the map's s_d ∝ √(distance to the lock) has an unbounded slope. A target coming
+    back into reach at speed jumped by millimetres of s in a tick; one touching the lock
+    and turning back (a joint-space line through it) flipped ṡ_d from 0 to √(2 a_max
+    |s_d|) at once; a motion starting from inside the neighbourhood took s̈_d to its
+    jerk cap in the first tick (the cap reads the map's ṡ_d, not a bounded one). Each
+    stepped the torque by 5-30 % of a limit in a tick. Where the target's own
+    derivatives change slowly the filter follows it, one tick ahead: the PD compares this
+    tick's target with the last tick's state, so the state it returns is where the target
+    will be at the end of the tick the torque acts over (a ramp at rate ṡ: ṡ·dt ahead).
+    (Comparing with the last state carried to this tick tracked the target itself and
+    lagged the arm more: on puma_space's double and triple exits, 6 more cases stepped
+    the torque by 5.6-5.7 % of a limit.)
+
+    ``side`` (±1): the side of the lock the target is on. A filter on that side does
+    not cross the lock (the arm would change posture): it stops at s = 0. One coming
+    from the other side (the posture chosen when leaving the lock) passes."""
+    s_f, v_f, a_f = float(previous[0]), float(previous[1]), float(previous[2])
+    if s_f == 0.0 and v_f == 0.0 and a_f == 0.0:
+        return target
+    s_d, sd_d, sdd_d = target
+    a = sdd_d + kd * (sd_d - v_f) + kp * (s_d - s_f)
+    step = TYPE1_FILTER_JERK * a_max * kd * dt
+    a = min(max(a, a_f - step), a_f + step)
+    v = v_f + a * dt
+    s = s_f + v_f * dt + 0.5 * a * dt * dt
+    if side * s_f >= 0.0 and side * s < 0.0:
+        s, v, a = 0.0, 0.0, side * max(side * a, 0.0)
+    return s, v, a

@@ -227,7 +227,8 @@ class SingularityController(LeafSystem):
         )
         self._V_port = self.DeclareVectorInputPort("V_WE_desired", 6)
         self._A_port = self.DeclareVectorInputPort("A_WE_desired", 6)
-        # Discrete state: the held Type 2 directions (k×3, zeros = not yet held).
+        # Discrete state: the held Type 2 directions and the mapped Type 1 targets' filter
+        # states (k×3, zeros = not yet held / filtered).
         self._held_index = self.DeclareDiscreteState(3 * k)
         # An unrestricted update: Drake computes every unrestricted update of a step from
         # one Context, the one the step's torque was computed at, and MultibodyPlant's
