@@ -75,7 +75,6 @@ def law(
     e = np.empty(6)
     Fstar = np.empty(6)
     catchup = np.empty(6)
-    desired_task_acceleration(cfg, R_d, p_d, V_d, A_d, R, p, V, e, Fstar, catchup)
     weights = np.empty(k)
     for i in range(k):
         s, eps = sf[i, SF_MEAS], sf[i, SF_EPS]
@@ -84,6 +83,7 @@ def law(
         out[o_ac + i] = 1.0 if abs(s) < eps else 0.0
         out[o_w + i] = weights[i]
         out[o_d + 6 * i : o_d + 6 * i + 6] = sf[i, SF_DIR : SF_DIR + 6]
+    desired_task_acceleration(cfg, R_d, p_d, V_d, A_d, R, p, V, e, Fstar, catchup, sf, weights)
     st_J = np.zeros((k, 3, n))
     st_x = np.zeros((k, 3))
     st_m = np.zeros(k, np.int64)

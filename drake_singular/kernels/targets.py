@@ -21,6 +21,9 @@ from drake_singular.kernels.layout import (
     MAX_MEAS_RATE,
     NULL_RCOND,
     PLANE_RCOND,
+    SF_DIR,
+    SF_KIND,
+    SF_TYPE,
     TWIST_NEGLIGIBLE,
     TYPE1_FILTER_JERK,
     WITHHELD_FULL_RATIO,
@@ -60,10 +63,18 @@ def rotation_error(R_d, R, e):
 
 
 @njit(cache=True, error_model="numpy")
-def desired_task_acceleration(cfg, R_d, p_d, V_d, A_d, R, p, V, e, Fstar, catchup):
+def _saturated(x, vmax):
+    """x with its norm bounded by vmax (laws.tracking._saturated)."""
+    nrm = math.sqrt(x @ x)
+    return x * (vmax / nrm) if nrm > vmax else x
+
+
+@njit(cache=True, error_model="numpy")
+def desired_task_acceleration(cfg, R_d, p_d, V_d, A_d, R, p, V, e, Fstar, catchup, sf, weights):
     """e = [rotation vector; position error] (rad, m); catchup = sat(K_p/K_v e) (rad/s,
-    m/s, each 3-block bounded by max_catchup_*); F* = ẍ_d + K_v(ẋ_d + catchup − ẋ)
-    (rad/s², m/s²). Velocity saturation after Khatib 1987."""
+    m/s, each 3-block bounded by max_catchup_*, the part w (u·c) u along each Type 1
+    direction of weight w > 0 saturated apart: laws.tracking.velocity_command); F* =
+    ẍ_d + K_v(ẋ_d + catchup − ẋ) (rad/s², m/s²). Velocity saturation after Khatib 1987."""
     rotation_error(R_d, R, e)
     e[3:6] = p_d - p
     Kp = per_row(cfg[KP_ORI], cfg[KP_POS])
@@ -71,10 +82,14 @@ def desired_task_acceleration(cfg, R_d, p_d, V_d, A_d, R, p, V, e, Fstar, catchu
     catchup[:] = (Kp / Kd) * e
     for blk in range(2):
         vmax = cfg[MAX_CATCHUP_ANG] if blk == 0 else cfg[MAX_CATCHUP_LIN]
-        c = catchup[3 * blk : 3 * blk + 3]
-        nrm = math.sqrt(c @ c)
-        if nrm > vmax:
-            catchup[3 * blk : 3 * blk + 3] = c * (vmax / nrm)
+        c = catchup[3 * blk : 3 * blk + 3].copy()
+        along = np.zeros(3)
+        for i in range(sf.shape[0]):
+            if weights[i] > 0.0 and sf[i, SF_TYPE] == 1.0 and sf[i, SF_KIND] == blk:
+                o = SF_DIR + 3 * blk
+                axis = sf[i, o : o + 3].copy()
+                along += weights[i] * (axis @ c) * axis
+        catchup[3 * blk : 3 * blk + 3] = _saturated(c - along, vmax) + _saturated(along, vmax)
     Fstar[:] = A_d + Kd * (V_d + catchup - V)
 
 

@@ -166,8 +166,13 @@ def singularity_torques(
             zeros: not yet known; None: not remembered — each tick takes its gradient's).
     """
     gains = config.gains
-    e, catchup = velocity_command(terms, X_desired, gains)
     weights = np.array([blend_weight(s.measure, s.epsilon, gains.blend) for s in sings])
+    lost = [
+        (0 if s.kind == ROTATIONAL else 3, s.axis, float(w))
+        for s, w in zip(sings, weights, strict=True)
+        if w > 0.0 and s.type == 1
+    ]
+    e, catchup = velocity_command(terms, X_desired, gains, lost)
     Kd = per_row(gains.kd_orientation, gains.kd_position)
     if config.velocity_limits is not None:
         removed = [np.eye(6)[r] for r in config.excluded_rows]

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 import numbers
+from collections.abc import Sequence
 from dataclasses import dataclass, fields
 from typing import Any
 
@@ -128,24 +129,41 @@ def per_row(angular: float, linear: float) -> np.ndarray:
 
 
 def velocity_command(
-    terms: OpSpaceTerms, X_desired: Any, gains: ControllerGains
+    terms: OpSpaceTerms,
+    X_desired: Any,
+    gains: ControllerGains,
+    lost: Sequence[tuple[int, np.ndarray, float]] = (),
 ) -> tuple[np.ndarray, np.ndarray]:
     """(e, catch-up): the pose error ``[rotation vector; position]`` (rad, m) and the task
     speed it asks for, ``sat(K_p/K_v e)`` (rad/s, m/s), each block's norm bounded by
-    ``max_catchup_*`` (velocity saturation, Khatib 1987)."""
+    ``max_catchup_*`` (velocity saturation, Khatib 1987).
+
+    ``lost``: (block start 0 or 3, unit axis, weight w) of the Type 1 directions whose
+    neighbourhood the arm is in. In each block the part w (u·c) u along them is
+    saturated apart from the rest, each to the block's bound: an error along a direction
+    the arm has lost (a target beyond full reach, 95 mm out) used up the bound, and the
+    reachable part was caught up at a quarter of its speed — the hand lagged the target's
+    motion on the reach sphere by 3.8 mm. At w = 0 (the neighbourhood's edge) it is the
+    plain saturation; the axes of one block are orthogonal (the PUMA's elbow and overhead
+    directions; singular vectors)."""
     e = pose_error(X_desired, terms.X_WE)
     Kp = per_row(gains.kp_orientation, gains.kp_position)
     Kd = per_row(gains.kd_orientation, gains.kd_position)
     catchup = (Kp / Kd) * e
-    for blk, vmax in (
-        (slice(0, 3), gains.max_catchup_angular),
-        (slice(3, 6), gains.max_catchup_linear),
-    ):
-        c = catchup[blk]
-        nrm = math.sqrt(float(c @ c))  # = np.linalg.norm, without its overhead
-        if nrm > vmax:
-            catchup[blk] *= vmax / nrm
+    for o, vmax in ((0, gains.max_catchup_angular), (3, gains.max_catchup_linear)):
+        c = catchup[o : o + 3].copy()
+        along = np.zeros(3)
+        for start, axis, w in lost:
+            if start == o:
+                along += w * float(axis @ c) * axis
+        catchup[o : o + 3] = _saturated(c - along, vmax) + _saturated(along, vmax)
     return e, catchup
+
+
+def _saturated(x: np.ndarray, vmax: float) -> np.ndarray:
+    """x with its norm bounded by vmax."""
+    nrm = math.sqrt(float(x @ x))  # = np.linalg.norm, without its overhead
+    return x * (vmax / nrm) if nrm > vmax else x
 
 
 def desired_task_acceleration(
