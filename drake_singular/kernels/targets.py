@@ -82,11 +82,20 @@ def desired_task_acceleration(cfg, R_d, p_d, V_d, A_d, R, p, V, e, Fstar, catchu
     catchup[:] = (Kp / Kd) * e
     for blk in range(2):
         vmax = cfg[MAX_CATCHUP_ANG] if blk == 0 else cfg[MAX_CATCHUP_LIN]
-        c = catchup[3 * blk : 3 * blk + 3].copy()
+        c = catchup[3 * blk : 3 * blk + 3]
+        lost = False
+        for i in range(sf.shape[0]):
+            lost = lost or (weights[i] > 0.0 and sf[i, SF_TYPE] == 1.0 and sf[i, SF_KIND] == blk)
+        if not lost:  # outside every Type 1 neighbourhood: in place, no temporaries
+            nrm = math.sqrt(c @ c)
+            if nrm > vmax:
+                c *= vmax / nrm
+            continue
+        c = c.copy()
         along = np.zeros(3)
+        o = SF_DIR + 3 * blk
         for i in range(sf.shape[0]):
             if weights[i] > 0.0 and sf[i, SF_TYPE] == 1.0 and sf[i, SF_KIND] == blk:
-                o = SF_DIR + 3 * blk
                 axis = sf[i, o : o + 3].copy()
                 along += weights[i] * (axis @ c) * axis
         catchup[3 * blk : 3 * blk + 3] = _saturated(c - along, vmax) + _saturated(along, vmax)
