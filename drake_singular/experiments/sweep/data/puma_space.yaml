@@ -134,14 +134,17 @@ families:
   # ----------------------------------------------------------------- wrist (Type 2)
   # Turn the hand about the lost axis u (within 10 deg), wrist centre held. The hand
   # cannot turn about u until u has turned, so the orientation error during the motion
-  # is not bounded (the final one is). settle_s 0.6: the final pose needs the wrist
-  # reconfigured (q4, q6 by up to ~pi/2), about 0.5 s at the 3 rad/s limit.
+  # is not bounded (the final one is). settle_s 1.0: the final pose needs the wrist
+  # reconfigured first (u, and with it q4 and q6, turned by up to ~pi/2), which the law
+  # turns at max_turn_rate (2 rad/s): 0.79 s, then ~0.2 s for the orientation loop
+  # (20 rad/s, critically damped) to bring ~50 mrad within 5 (BUILD_NOTES, session 12;
+  # 0.6 s, sized on the 3 rad/s joint limit, ended 11 fast turns 5.5-15 mrad off).
   - name: wrist_about_slow
     singularity: wrist
     samples: 25
     compare_samples: 5
     start: {jitter_rad: 0.2, measure: [0.005, 0.15], exact: 8, match_posture: true}
-    motion: {distance: [0.05, 0.2], angle_deg: [0.0, 10.0], speed: [0.1, 0.4], settle_s: 0.6}
+    motion: {distance: [0.05, 0.2], angle_deg: [0.0, 10.0], speed: [0.1, 0.4], settle_s: 1.0}
     postures: [up, down]
     base: {criteria: {max_orientation_error_rad: null}}
   - name: wrist_about_fast
@@ -149,7 +152,7 @@ families:
     samples: 25
     compare_samples: 5
     start: {jitter_rad: 0.2, measure: [0.005, 0.15], exact: 8, match_posture: true}
-    motion: {distance: [0.2, 0.6], angle_deg: [0.0, 10.0], speed: [0.4, 1.5], settle_s: 0.6}
+    motion: {distance: [0.2, 0.6], angle_deg: [0.0, 10.0], speed: [0.4, 1.5], settle_s: 1.0}
     postures: [up, down]
     base: {criteria: {max_orientation_error_rad: null}}
   # Turn across u (exactly normal to it, at a random azimuth): reachable at the lock, so
@@ -169,13 +172,13 @@ families:
     motion: {distance: [0.2, 0.6], angle_deg: [90.0, 90.0], speed: [0.4, 1.5]}
     postures: [up, down]
   # Turns at random angles to u (10-170 deg): part of each turns about u, so as for the
-  # turns about it only the final orientation error is bounded.
+  # turns about it only the final orientation error is bounded, after the same 1.0 s.
   - name: wrist_random
     singularity: wrist
     samples: 35
     compare_samples: 5
     start: {jitter_rad: 0.2, measure: [0.005, 0.15], exact: 10, match_posture: true}
-    motion: {distance: [0.1, 0.5], angle_deg: [10.0, 170.0], speed: [0.3, 1.5], settle_s: 0.6}
+    motion: {distance: [0.1, 0.5], angle_deg: [10.0, 170.0], speed: [0.3, 1.5], settle_s: 1.0}
     postures: [up, down]
     base: {criteria: {max_orientation_error_rad: null}}
   # Cross the lock: q5 from one side to the other (a turn about joint 5's axis, normal to
