@@ -71,12 +71,14 @@ def test_expansion_is_deterministic(space):
 
 def test_cost_bound(space):
     _, cases = space
-    # Short cases (the motion and a settle): about a second each, 3.1 ks simulated in all.
+    # Short cases (the motion and a settle): about a second each, 3.3 ks simulated in all
+    # (session 12's 1.0 s holds after turns about the wrist's lost axis added 138 s; the full
+    # run took 8 min with 2 workers, the issue's bound is 20).
     sim = {
         k: sum(c.scenario.duration for c in cases if c.controller == k)
         for k in {c.controller for c in cases}
     }
-    assert sum(sim.values()) < 3200
+    assert sum(sim.values()) < 3400
     assert max(c.scenario.duration for c in cases) <= 3.0
 
 
