@@ -16,10 +16,19 @@ from numba import njit
 
 from drake_singular.kernels.blend import blended_torques
 from drake_singular.kernels.joint_space import speed_bound_binds
-from drake_singular.kernels.layout import BLEND, KD_NULL, KD_ORI, KD_POS, SF_DIR, SF_EPS, SF_MEAS
+from drake_singular.kernels.layout import (
+    BLEND,
+    KD_NULL,
+    KD_ORI,
+    KD_POS,
+    SF_DIR,
+    SF_EPS,
+    SF_MEAS,
+    SF_TYPE,
+)
 from drake_singular.kernels.linalg import mass_matrix_inverse
 from drake_singular.kernels.opspace import osc_torques
-from drake_singular.kernels.puma560 import elbow_targets, puma_analysis
+from drake_singular.kernels.puma560 import elbow_reach, elbow_targets, puma_analysis
 from drake_singular.kernels.targets import blend_weight, desired_task_acceleration, per_row
 from drake_singular.kernels.tasks import strategy_tasks
 from drake_singular.kernels.tick_check import (
@@ -194,11 +203,29 @@ def puma_tick(x, X_d, V_d, A_d, held_in, A, b, g, J, Jdotv, X_WE, pc, idx, cfg, 
         puma_analysis(pc, idx, J, R, p, q, v, sf, grad, djac)
     t1[:, :] = 0.0
     elbow_targets(pc, p_d, V_d[3:6].copy(), A_d[3:6].copy(), t1[0])
-    finite = law(A, b, g, J, Jdotv, R, p, v, R_d, p_d, V_d, A_d, held, sf, grad, djac, t1, cfg,
+    # A desired point beyond full reach: the law tracks the reach sphere's nearest point
+    # (laws.targets.reach_tracked), blended by the elbow's weight
+    p_t, V_t, A_t = p_d, V_d, A_d
+    w0 = blend_weight(sf[0, SF_MEAS], sf[0, SF_EPS], cfg[BLEND])
+    tracked = False
+    if w0 > 0.0 and sf[0, SF_TYPE] == 1.0:  # inside the elbow's neighbourhood only
+        reach = np.empty(7)
+        tracked = elbow_reach(pc, p_d, reach)
+        if tracked:
+            p_t = p_d + w0 * (reach[0:3] - p_d)
+            f = w0 * (1.0 - reach[6])
+            n_r = reach[3:6].copy()
+            V_t, A_t = V_d.copy(), A_d.copy()
+            for X in (V_t, A_t):
+                t = X[3:6] - (n_r @ X[3:6]) * n_r
+                X[3:6] -= f * t
+    finite = law(A, b, g, J, Jdotv, R, p, v, R_d, p_t, V_t, A_t, held, sf, grad, djac, t1, cfg,
                  postures, excluded, limits, out)  # fmt: skip
     code = FINITE if finite else 0
-    if joint_check(jc, q, v, J, Jdotv, V_d, A_d, out, n, k):
+    if joint_check(jc, q, v, J, Jdotv, V_t, A_t, out, n, k):
         code |= NEEDS_ORACLE
     elif speed_bound_binds(A, b, g, out[n : 2 * n], v, guard):
         code |= NEEDS_ORACLE
+    if tracked:  # the error reported is the desired point's
+        out[3 * n + 3 : 3 * n + 6] = p_d - p
     return code

@@ -15,6 +15,8 @@ Constants ``pc`` (layout.PC_*) are captured once from the plant; ``idx`` (6 ints
 the velocity indices of joints 1…6 (= position indices: q̇ = v for revolute joints).
 """
 
+import math
+
 import numpy as np
 from numba import njit
 
@@ -186,3 +188,28 @@ def elbow_targets(pc, p_d, v_d, a_d, t1):
     s_dot = -g * g_dot / s if abs(s) > 1e-9 else 0.0
     s_ddot = -(g_dot * g_dot + g * g_ddot + s_dot * s_dot) / s if abs(s) > 1e-9 else 0.0
     t1[1], t1[2], t1[3] = s, s_dot, s_ddot
+
+
+@njit(cache=True, error_model="numpy")
+def sphere_projection(p, center, radius, out):
+    """``singularities.frame.sphere_projection`` into ``out`` (7: p*, n, r/D); False
+    (``out`` untouched) for p on or inside the sphere."""
+    rel = p - center
+    D = math.sqrt(rel @ rel)
+    if not D > radius:
+        return False
+    n = rel / D
+    out[0:3] = center + radius * n
+    out[3:6] = n
+    out[6] = radius / D
+    return True
+
+
+@njit(cache=True, error_model="numpy")
+def elbow_reach(pc, p_d, out):
+    """``Puma560Singularities.type1_reach`` of the elbow: the point of the reach sphere
+    |p − o1| = √((a2 + l3)² + d3²) nearest a desired wrist centre beyond it, into ``out``
+    (7: p*, n, r/D); False where p_d is within reach."""
+    a2, d3, l3 = pc[PC_A2], pc[PC_D3], pc[PC_L3]
+    radius = math.sqrt((a2 + l3) ** 2 + d3 * d3)
+    return sphere_projection(p_d, pc[PC_O1 : PC_O1 + 3], radius, out)

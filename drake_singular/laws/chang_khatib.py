@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from pydrake.math import RigidTransform
 
 from drake_singular.kernels.layout import DIRECTION_RCOND
 from drake_singular.laws.base import (
@@ -57,6 +58,7 @@ from drake_singular.laws.targets import (
     induced_rotation,
     lost_rate,
     lost_row,
+    reach_tracked,
     signed_type1_target,
     turn_twist,
     type1_rate_targets,
@@ -102,6 +104,9 @@ __all__ = [
 #: map from the desired wrist-centre motion (m, m/s, m/s², in W) to a Type 1 measure's
 #: target on the + side (SingularityModel.type1_targets).
 Type1Targets = Callable[[str, np.ndarray, np.ndarray, np.ndarray, float], Any]
+#: ``type1_reach(name, p_d) -> (p*, n, r/D) or None``: the reachable point nearest a
+#: desired point beyond a Type 1 singularity (SingularityModel.type1_reach).
+Type1Reach = Callable[[str, np.ndarray], Any]
 
 
 @dataclass
@@ -145,6 +150,7 @@ def singularity_torques(
     effort_limits: np.ndarray,
     q_nominal: np.ndarray | None = None,
     sides: np.ndarray | None = None,
+    type1_reach: Type1Reach | None = None,
 ) -> TickResult:
     """One control tick of the strategy (see the module docstring).
 
@@ -164,6 +170,14 @@ def singularity_torques(
             ``config.posture`` (and ``terms.q`` with any joint-space level).
         sides: k×n remembered sides of unsigned measures (``config.unsigned_type1``;
             zeros: not yet known; None: not remembered — each tick takes its gradient's).
+        type1_reach: callable(name, p_d) -> (p*, n, r/D) or None; where a Type 1
+            singularity of weight w > 0 gives one (a desired point beyond full reach),
+            the desired translational motion is moved by w towards the reachable point's
+            (:func:`~drake_singular.laws.targets.reach_tracked`) for the tracking (F*,
+            the strategies), not for the task error reported. Else the desired point's
+            tangential velocity, D/r times the reachable point's on a reach sphere of
+            radius r, led the hand on the sphere by k_d/k_p times the difference
+            (2.3 mm ⟂ error at 0.28 m/s, 10 cm beyond reach).
     """
     gains = config.gains
     weights = np.array([blend_weight(s.measure, s.epsilon, gains.blend) for s in sings])
@@ -172,7 +186,20 @@ def singularity_torques(
         for s, w in zip(sings, weights, strict=True)
         if w > 0.0 and s.type == 1
     ]
-    e, catchup = velocity_command(terms, X_desired, gains, lost)
+    X_track = X_desired
+    if type1_reach is not None:
+        for s, w in zip(sings, weights, strict=True):
+            if s.type != 1 or w <= 0.0:
+                continue
+            p_d = np.asarray(X_desired.translation(), dtype=float)
+            reach = type1_reach(s.name, p_d)
+            if reach is not None:
+                p_t, V_desired, A_desired = reach_tracked(p_d, V_desired, A_desired, reach, w)
+                X_track = RigidTransform(X_desired.rotation(), p_t)
+    e, catchup = velocity_command(terms, X_track, gains, lost)
+    if X_track is not X_desired:  # the error reported is the desired point's
+        e = e.copy()
+        e[3:] = np.asarray(X_desired.translation()) - np.asarray(terms.X_WE.translation())
     Kd = per_row(gains.kd_orientation, gains.kd_position)
     if config.velocity_limits is not None:
         removed = [np.eye(6)[r] for r in config.excluded_rows]
@@ -773,6 +800,8 @@ class ChangKhatibLaw(TorqueLaw):
         excluded_rows: rows of ``[ω; v]`` not controlled.
         type1_targets: the model's Type 1 target map (SingularityModel.type1_targets);
             None: rate control for every Type 1 singularity.
+        type1_reach: the model's reachable point beyond a Type 1 singularity
+            (SingularityModel.type1_reach); None: the desired point tracked as it is.
         joint_limits, velocity_limits, posture: the joint-space levels
             (:mod:`drake_singular.laws.joint_space`); None: off.
     """
@@ -788,6 +817,7 @@ class ChangKhatibLaw(TorqueLaw):
         control_period: float = 1e-3,
         excluded_rows: Sequence[int] = (),
         type1_targets: Type1Targets | None = None,
+        type1_reach: Type1Reach | None = None,
         joint_limits: JointLimits | None = None,
         velocity_limits: VelocityLimits | None = None,
         posture: PostureTask | None = None,
@@ -808,6 +838,7 @@ class ChangKhatibLaw(TorqueLaw):
         #: whether the law has a posture level (reads DesiredMotion.q_nominal)
         self.uses_nominal_posture = posture is not None
         self.type1_targets: Type1Targets = type1_targets or _no_type1_targets
+        self.type1_reach: Type1Reach | None = type1_reach
         self.effort_limits = np.asarray(effort_limits, dtype=float)
         self.kd_null = self.config.gains.kd_null
 
@@ -826,6 +857,7 @@ class ChangKhatibLaw(TorqueLaw):
             control_period=setup.control_period,
             excluded_rows=setup.excluded_rows,
             type1_targets=setup.singularities.type1_targets,
+            type1_reach=setup.singularities.type1_reach,
             joint_limits=setup.joint_limits,
             velocity_limits=setup.velocity_limits,
             posture=setup.posture,
@@ -858,6 +890,7 @@ class ChangKhatibLaw(TorqueLaw):
             self.effort_limits,
             q_nominal=desired.q_nominal,
             sides=sides,
+            type1_reach=self.type1_reach,
         )
 
     def sides_without_torques(

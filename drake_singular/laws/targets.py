@@ -44,6 +44,32 @@ def lost_row(s: Singularity) -> np.ndarray:
     return row / float(np.linalg.norm(row))
 
 
+def reach_tracked(
+    p_d: np.ndarray,
+    V_d: np.ndarray,
+    A_d: np.ndarray,
+    reach: tuple[np.ndarray, np.ndarray, float],
+    weight: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(p, V, A): the desired position, twist and acceleration moved by ``weight`` w (the
+    Type 1 singularity's hand-over) towards the reachable point's, ``reach`` = (p*, n, k)
+    (:meth:`~drake_singular.singularities.base.SingularityModel.type1_reach`): p + w(p* − p),
+    and the translational blocks' parts ⟂ n scaled by 1 − w(1 − k).
+
+    k = r/D is exact for the velocity of the reachable point ⟂ n. For its acceleration
+    ⟂ n it is first order: the exact one has also −2k ṅ (n·ṗ_d) of a point moving along n,
+    which is not 0 where p_d crosses the sphere (k = 1) and stepped the torque there
+    (3.5 → 9.1 % in an over-reach). Along n (the lost direction) nothing changes."""
+    p_s, n, k = reach
+    f = weight * (1.0 - k)
+    V, A = np.array(V_d, dtype=float), np.array(A_d, dtype=float)
+    for X in (V, A):
+        t = X[3:] - float(n @ X[3:]) * n
+        X[3:] -= f * t
+    p = np.asarray(p_d, dtype=float)
+    return p + weight * (p_s - p), V, A
+
+
 def blend_weight(measure: float, epsilon: float, beta: float) -> float:
     """0 for |s| ≥ ε, 1 for |s| ≤ βε, C¹ smoothstep between."""
     x = (epsilon - abs(measure)) / ((1.0 - beta) * epsilon)

@@ -172,3 +172,13 @@ class SingularityModel(ABC):
         control).
         """
         return None
+
+    def type1_reach(
+        self, name: str, p_d: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, float] | None:
+        """(p*, n, r/D) where the desired position ``p_d`` (m, W) is beyond Type 1
+        singularity ``name`` (a target beyond full reach): the reachable point p* nearest
+        it, the unit direction n along which p_d lies beyond it, and the factor by which
+        p*'s motion ⟂ n is p_d's (:func:`~.frame.sphere_projection`); None where p_d is
+        not beyond it, or where the model has no map (:meth:`type1_targets`)."""
+        return None

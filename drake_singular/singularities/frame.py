@@ -22,6 +22,21 @@ _EYE3 = np.eye(3)
 _EYE3.setflags(write=False)
 
 
+def sphere_projection(
+    p: np.ndarray, center: np.ndarray, radius: float
+) -> tuple[np.ndarray, np.ndarray, float] | None:
+    """(p*, n, r/D): the point p* = c + r n of the sphere of centre ``center`` and radius
+    ``radius`` r nearest a point p outside it, n = (p − c)/D the unit direction from the
+    centre, D = |p − c|, and r/D, the factor by which p*'s tangential velocity is p's
+    (ṗ* = (r/D)(I − n nᵀ) ṗ). None for p on or inside the sphere (D ≤ r)."""
+    rel = np.asarray(p, dtype=float) - center
+    D = math.sqrt(float(rel @ rel))
+    if not D > radius:
+        return None
+    n = rel / D
+    return center + radius * n, n, radius / D
+
+
 def unit(x: np.ndarray) -> tuple[np.ndarray, float]:
     """(x/|x|, |x|); x itself if |x| = 0."""
     n = math.sqrt(float(x @ x))  # = np.linalg.norm(x), without its overhead

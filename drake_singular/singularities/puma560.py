@@ -17,7 +17,7 @@ from drake_singular.singularities.base import (
     Singularity,
     SingularityModel,
 )
-from drake_singular.singularities.frame import cross, skew, unit, unit_jacobian
+from drake_singular.singularities.frame import cross, skew, sphere_projection, unit, unit_jacobian
 
 #: The PUMA's singularities, in the order of :class:`PumaFactors`' rows.
 PUMA560_SINGULARITIES = ("elbow", "overhead", "wrist")
@@ -283,6 +283,16 @@ class Puma560Singularities(SingularityModel):
         if name != "elbow":
             return None
         return self.elbow_measure_for_point(p_d, v_d, a_d, posture)
+
+    def type1_reach(
+        self, name: str, p_d: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, float] | None:
+        """For the elbow, the point of the reach sphere |p − o1| = :attr:`full_reach`
+        nearest a desired wrist centre beyond it
+        (:func:`~drake_singular.singularities.frame.sphere_projection`); None otherwise."""
+        if name != "elbow":
+            return None
+        return sphere_projection(p_d, self.shoulder_point, self.full_reach)
 
     def elbow_measure_for_point(
         self, p_d: np.ndarray, v_d: np.ndarray, a_d: np.ndarray, posture: float
