@@ -25,6 +25,7 @@ from pydrake.trajectories import PiecewisePose
 
 import drake_singular as ds
 from drake_singular.laws.chang_khatib import ControllerGains, pose_error
+from drake_singular.laws.targets import blend_weight, reach_tracked
 from drake_singular.opspace import dynamically_consistent_inverse, eval_opspace_terms, lambda_
 from drake_singular.singularities import Puma560Singularities, reduced_jacobian
 from drake_singular.systems.controller import (
@@ -147,11 +148,18 @@ def test_reduced_task_is_decoupled_inside_the_neighbourhood(puma_plant):
     puma_plant.SetPositions(ctx, q)
     puma_plant.SetVelocities(ctx, v)
     t = eval_opspace_terms(puma_plant, ctx, puma_plant.GetFrameByName("link6"))
-    sings = Puma560Singularities(puma_plant).analyze(puma_plant, ctx, v)
+    model = Puma560Singularities(puma_plant)
+    sings = model.analyze(puma_plant, ctx, v)
     act = [s for s in sings if s.active]
     assert [s.name for s in act] == ["elbow", "wrist"]
     J_r, E, _ = reduced_jacobian(t.J, [s.direction for s in act], [s.kind for s in act])
-    e = pose_error(X_d, t.X_WE)
+    # X_d is beyond full reach: F* tracks the reach sphere's nearest point, moved by the
+    # elbow's weight (laws.targets.reach_tracked)
+    reach = model.type1_reach("elbow", X_d.translation())
+    assert reach is not None
+    w = blend_weight(sings[0].measure, sings[0].epsilon, gains.blend)
+    p_t, V_d, _ = reach_tracked(X_d.translation(), V_d, np.zeros(6), reach, w)
+    e = pose_error(RigidTransform(X_d.rotation(), p_t), t.X_WE)
     Kp = np.r_[[gains.kp_orientation] * 3, [gains.kp_position] * 3]
     Kd = np.r_[[gains.kd_orientation] * 3, [gains.kd_position] * 3]
     F = Kd * (V_d + (Kp / Kd) * e - t.V_WE)
