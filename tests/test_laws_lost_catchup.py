@@ -7,9 +7,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from _sweep_cases import sweep_case
 from pydrake.math import RigidTransform, RotationMatrix
 
-from drake_singular.experiments.sweep import expand_cases, load_sweep_spec
 from drake_singular.kernels.buffers import pack_gains
 from drake_singular.kernels.layout import SF_COLS, SF_DIR, SF_KIND, SF_TYPE
 from drake_singular.kernels.targets import desired_task_acceleration
@@ -91,12 +91,7 @@ def test_an_over_reach_tracks_the_reach_sphere_within_2_mm():
     # puma_space elbow_overreach sample 10: 3.4 mm inside the elbow lock, a target 0.14 m
     # beyond reach at 0.28 m/s and back. The error along the lost direction (up to 95 mm)
     # used to scale the reachable catch-up down to a quarter: 3.2 mm ⟂ error (criterion 2).
-    case = next(
-        c
-        for c in expand_cases(load_sweep_spec("puma_space"))
-        if c.params["family"] == "elbow_overreach" and c.params["sample"] == 10
-        and c.controller == "singularity"
-    )  # fmt: skip
+    case = sweep_case("elbow_overreach", 10)
     m = run_scenario(case.scenario).metrics
     assert m["max_orthogonal_error_m"] <= 2e-3, m["max_orthogonal_error_m"]  # m
     assert m["final_position_error_m"] <= 1e-3  # m

@@ -12,8 +12,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from _sweep_cases import sweep_case
 
-from drake_singular.experiments.sweep import expand_cases, load_sweep_spec
 from drake_singular.kernels.puma560 import elbow_reach
 from drake_singular.kernels.puma560 import sphere_projection as sphere_projection_kernel
 from drake_singular.laws.compiled import puma_constants
@@ -98,12 +98,7 @@ def test_reach_tracked_scales_the_tangential_parts_and_keeps_the_rest():
 def test_an_over_reach_stays_on_the_reachable_point_within_a_millimetre():
     # puma_space elbow_overreach sample 0 (exactly at the elbow lock, 10 cm beyond reach
     # at 0.28 m/s and back): 2.28 mm ⟂ error when the desired point itself was tracked.
-    case = next(
-        c
-        for c in expand_cases(load_sweep_spec("puma_space"))
-        if c.params["family"] == "elbow_overreach" and c.params["sample"] == 0
-        and c.params["posture"] == "up" and c.controller == "singularity"
-    )  # fmt: skip
+    case = sweep_case("elbow_overreach", 0, "up")
     m = run_scenario(case.scenario).metrics
     assert m["max_orthogonal_error_m"] <= 1e-3, m["max_orthogonal_error_m"]  # m
     # the error reported is the desired point's: 10 cm along the lost direction

@@ -11,8 +11,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from _sweep_cases import sweep_case
 
-from drake_singular.experiments.sweep import expand_cases, load_sweep_spec
+from drake_singular.experiments.sweep import load_sweep_spec
 from drake_singular.laws.tracking import ControllerGains
 from drake_singular.scenarios.run import run_scenario
 
@@ -35,12 +36,7 @@ def test_the_hold_covers_a_quarter_turn_of_u_and_the_orientation_loop():
 def test_a_fast_turn_about_u_from_the_exact_lock_ends_within_5_mrad():
     # wrist_about_fast sample 0: exactly at the lock, 0.22 rad in 0.2 s, 9° from u. u has
     # to turn by 81° first; at 2 rad/s that ends after the 0.6 s hold the spec had.
-    case = next(
-        c
-        for c in expand_cases(load_sweep_spec("puma_space"))
-        if c.params["family"] == "wrist_about_fast" and c.params["sample"] == 0
-        and c.params["posture"] == "up" and c.controller == "singularity"
-    )  # fmt: skip
+    case = sweep_case("wrist_about_fast", 0, "up")
     assert case.params["start_exact"]
     r = run_scenario(case.scenario)
     m = r.metrics
