@@ -52,7 +52,7 @@ class Pair:
             c.GetInputPort("X_WE_desired").FixValue(ctx, X_d)
             c.GetInputPort("V_WE_desired").FixValue(ctx, np.asarray(V_d, float))
             c.GetInputPort("A_WE_desired").FixValue(ctx, np.asarray(A_d, float))
-            ctx.SetDiscreteState(np.asarray(held, float).reshape(-1))
+            ctx.SetDiscreteState(0, np.asarray(held, float).reshape(-1))
             r = c.tick_result(ctx)
             out.append(
                 {
@@ -102,10 +102,13 @@ def held_array(held) -> np.ndarray:
 
 def desired(X, offset, rotation, scale):
     """X moved by ``scale``·offset (m) and turned by ``scale``·|rotation| about it."""
-    angle = float(np.linalg.norm(rotation)) * scale
+    norm = float(np.linalg.norm(rotation))
+    angle = norm * scale
+    # below 1e-12 rad no turn: a vector that small (hypothesis drew 3.8e-162) does not
+    # normalize to a unit axis in floating point
     R = (
-        RotationMatrix(AngleAxis(angle, rotation / np.linalg.norm(rotation)))
-        if angle > 0
+        RotationMatrix(AngleAxis(angle, rotation / norm))
+        if angle > 0 and norm > 1e-12
         else RotationMatrix()
     )
     return RigidTransform(R @ X.rotation(), X.translation() + scale * offset)

@@ -112,7 +112,9 @@ def test_model_error_and_faults_change_the_plant_and_stay_stable():
     # Each fault really acts on the simulated plant (the controller's model is nominal):
     assert cases["friction"]["max_position_error_m"] > 10 * nominal["max_position_error_m"]
     assert cases["payload_1kg"]["final_position_error_m"] > 1e-3  # steady sag, no integrator
-    assert cases["sensor_noise"]["max_torque_step_ratio"] > 3 * nominal["max_torque_step_ratio"]
+    # the noise shows in the torque, up to the output stage's rate bound (4 % per tick)
+    noisy_step = cases["sensor_noise"]["max_torque_step_ratio"]
+    assert 2 * nominal["max_torque_step_ratio"] < noisy_step <= 0.04 + 1e-9
     # The 1 s exit needs 0.59 of a limit (the 2 s one 0.36): with half the limits the
     # controller saturates for a while, and still exits without losing the arm.
     halved = cases["torque_limits_halved"]
@@ -142,7 +144,8 @@ def test_model_error_and_faults_on_the_redundant_arm():
     # stiffness is K_p Λ, and Λ at the flange is small along what the light wrist links
     # carry (BUILD_NOTES, known limits). Bounded, and far from the PUMA's millimetres.
     assert 0.01 < cases["payload_1kg"]["final_position_error_m"] < 0.15
-    assert cases["sensor_noise"]["max_torque_step_ratio"] > 3 * nominal["max_torque_step_ratio"]
+    noisy_step = cases["sensor_noise"]["max_torque_step_ratio"]
+    assert 2 * nominal["max_torque_step_ratio"] < noisy_step <= 0.04 + 1e-9
 
 
 @pytest.mark.slow

@@ -127,7 +127,7 @@ def test_extreme_inputs_give_finite_torques_within_limits(
     c, ctx = pair.compiled, pair.ctx[pair.compiled]
     q = puma.model.snap_to(np.asarray(q_raw, float), names)
     fix(c, ctx, np.r_[q, v], desired(pose(c, q), offset, rotation, 1.0), V, A)
-    ctx.SetDiscreteState(held_array(held).reshape(-1))
+    ctx.SetDiscreteState(0, held_array(held).reshape(-1))
     tau = c.GetOutputPort("actuation").Eval(ctx)
     r = c.tick_result(ctx)
     assert np.all(np.isfinite(tau)) and np.all(np.abs(tau) <= c.effort_limits()), tau
@@ -189,7 +189,7 @@ def test_the_held_update_stores_the_ticks_held_directions(
     c, ctx = pair.compiled, pair.ctx[pair.compiled]
     q = puma.model.snap_to(np.asarray(q_raw, float), names) + off
     fix(c, ctx, np.r_[q, v], desired(pose(c, q), offset, rotation, 1.0), V, A)
-    ctx.SetDiscreteState(held_array(held).reshape(-1))
+    ctx.SetDiscreteState(0, held_array(held).reshape(-1))
     want = np.array(c._compiled.buffers(ctx).held).reshape(-1)
     got = _updated_held(c, ctx)
     assert np.array_equal(got, want) and np.array_equal(np.signbit(got), np.signbit(want))
@@ -230,7 +230,7 @@ def test_held_update_stores_the_numpy_ticks_held_where_a_joint_level_acts(pair, 
     lo = puma_plant.GetPositionLowerLimits()
     q = np.array([0.0, lo[1] + 0.5 * DEFAULT_LIMIT_BUFFER, -1.0, 0.3, 0.6, 0.1])
     fix(c, ctx, np.r_[q, np.zeros(6)], pose(c, q), np.zeros(6), np.zeros(6))
-    ctx.SetDiscreteState(np.zeros(9))
+    ctx.SetDiscreteState(0, np.zeros(9))
     buf = c._compiled.buffers(ctx)
     assert np.any(buf.held != 0.0)
     assert np.array_equal(_updated_held(c, ctx), np.array(buf.held).reshape(-1))

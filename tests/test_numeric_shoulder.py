@@ -77,10 +77,13 @@ def test_the_shoulder_lock_is_a_rotational_type_2_direction_with_a_coupling(shou
 
 
 def test_pinv_osc_on_the_same_crossing_is_far_rougher(shoulder_run):
-    """The path's 1 ms samples reach the exact lock; plain pseudo-inverse OSC there."""
+    """The path's 1 ms samples reach the exact lock; plain pseudo-inverse OSC there: its
+    torque runs into the output stage's rate bound (4 % of a limit per tick; its law steps
+    by > 50× ours without it, before the bound), ours stays well under it."""
     pinv = run_line(SHOULDER_LINE, "osc_pinv")["metrics"]
     ours = shoulder_run["metrics"]
-    assert pinv["max_torque_step_ratio"] > 50 * ours["max_torque_step_ratio"]
+    assert pinv["max_torque_step_ratio"] >= 0.04 * (1 - 1e-9)
+    assert ours["max_torque_step_ratio"] < 0.01
     assert pinv["max_joint_speed_rad_s"] > ours["max_joint_speed_rad_s"]
 
 

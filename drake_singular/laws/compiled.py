@@ -30,6 +30,7 @@ from drake_singular.kernels import layout as L
 from drake_singular.kernels.buffers import TickBuffers, pack_gains, pack_joint_check
 from drake_singular.kernels.chang_khatib import puma_tick as _puma_tick
 from drake_singular.kernels.inputs import check_inputs
+from drake_singular.kernels.rate import limit_rate
 from drake_singular.kernels.tick_check import ANALYSED, FINITE, NEEDS_ORACLE
 from drake_singular.laws.base import LawSetup
 from drake_singular.laws.chang_khatib import ChangKhatibLaw, ControllerGains
@@ -251,6 +252,9 @@ def warm_up(numeric: bool = True) -> float:
                   np.ones(k), np.zeros(0, np.int64), np.full(n, 100.0), jc, guard, buf.ws, buf.sf,
                   buf.grad, buf.djac, buf.t1, buf.out, mode)  # fmt: skip
     check_inputs(np.zeros(2 * n), np.zeros(6), np.zeros(6), np.eye(4, order="F"))
+    prev = np.zeros(n + 1)  # the rate bound's reference: a read-only discrete state, too
+    prev.setflags(write=False)
+    limit_rate(buf.tau, prev, np.full(n, np.inf))
     if numeric:
         from drake_singular.laws.compiled_numeric import warm_up_numeric
 

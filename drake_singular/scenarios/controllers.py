@@ -29,7 +29,8 @@ ControllerFactory = Callable[..., LeafSystem]
 
 
 def _common_kwargs(control_plant: MultibodyPlant, scenario: Scenario, effort_limits) -> dict:
-    """The singularity model, gains, control period, limits and task rows of a scenario."""
+    """The singularity model, gains, control period, limits, torque-rate bound and task rows
+    of a scenario."""
     robot = get_robot(scenario.robot)
     model = robot.make_singularity_model(
         control_plant,
@@ -41,6 +42,7 @@ def _common_kwargs(control_plant: MultibodyPlant, scenario: Scenario, effort_lim
         gains=scenario.gains,
         control_period=scenario.time_step,
         effort_limits=effort_limits,
+        torque_rate_limit=scenario.torque_rate_limit,
         # None: the controller's default, the full 6-D task.
         task_rows=None if tuple(robot.task_rows) == FULL_TASK_ROWS else robot.task_rows,
     )

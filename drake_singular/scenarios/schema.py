@@ -26,6 +26,7 @@ from pydrake.common.yaml import yaml_load, yaml_load_typed
 
 from drake_singular.errors import ScenarioError, UnknownNameError
 from drake_singular.laws.chang_khatib import ControllerGains
+from drake_singular.laws.rate import DEFAULT_TORQUE_RATE
 from drake_singular.robots import ROBOTS as _ROBOT_SPECS
 from drake_singular.singularities import ROTATIONAL, TRANSLATIONAL
 
@@ -128,6 +129,8 @@ class Scenario:
         joint_limits: the controller holds joints off their position limits (buffer
             ``joint_limit_buffer`` rad); velocity_limits: it scales the commanded task
             speed to the joint velocity limits (the plant's, 3 rad/s where none).
+        torque_rate_limit: the controller's bound on each joint's torque rate, in its
+            effort limit per second (1/s; null: off), as SingularityController's.
         posture_task: ``auto`` (a null-space posture level where the arm is redundant),
             ``on`` or ``off``; nominal_posture: its target (rad; empty: the start posture).
         criteria: acceptance criteria.
@@ -155,6 +158,7 @@ class Scenario:
     joint_limits: bool = True
     joint_limit_buffer: float = 0.08726646259971647
     velocity_limits: bool = True
+    torque_rate_limit: typing.Optional[float] = DEFAULT_TORQUE_RATE
     posture_task: str = "auto"
     nominal_posture: typing.List[float] = dataclasses.field(default_factory=list)
     criteria: Criteria = dataclasses.field(default_factory=Criteria)
@@ -280,6 +284,9 @@ def _check_joint_space(bad, scenario: Scenario, n: int) -> None:
     buf = scenario.joint_limit_buffer
     if not (math.isfinite(buf) and buf > 0):
         bad("joint_limit_buffer", f"must be > 0 (rad), got {buf}")
+    rate = scenario.torque_rate_limit
+    if rate is not None and not (math.isfinite(rate) and rate > 0):
+        bad("torque_rate_limit", f"must be > 0 (effort limits per second) or null, got {rate}")
     if scenario.posture_task not in ("auto", "on", "off"):
         bad("posture_task", f"must be auto, on or off, got {scenario.posture_task!r}")
     q = scenario.nominal_posture

@@ -67,6 +67,18 @@ def check_control_period(control_period: object) -> float:
     return float(control_period)
 
 
+def check_torque_rate(rate: object) -> float | None:
+    """The output stage's torque-rate bound (1/s, in effort limits per second), or None."""
+    if rate is None:
+        return None
+    if not (isinstance(rate, numbers.Real) and math.isfinite(rate) and float(rate) > 0):
+        raise ConfigurationError(
+            f"torque_rate_limit must be a number > 0 (effort limits per second) or None, "
+            f"got {rate!r}"
+        )
+    return float(rate)
+
+
 def check_task_rows(task_rows: Sequence[int] | None) -> tuple[int, ...]:
     rows = tuple(range(6)) if task_rows is None else tuple(int(r) for r in task_rows)
     if not rows or len(set(rows)) != len(rows) or not all(0 <= r < 6 for r in rows):

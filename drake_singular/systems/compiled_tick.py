@@ -26,6 +26,7 @@ from pydrake.multibody.tree import JacobianWrtVariable
 from pydrake.systems.framework import ValueProducer
 
 from drake_singular.kernels.inputs import check_inputs
+from drake_singular.kernels.rate import limit_rate
 from drake_singular.laws.base import DesiredMotion, TickResult
 from drake_singular.opspace import OpSpaceTerms
 from drake_singular.systems.ports import CONTROLLER_OUTPUTS, port_size
@@ -80,6 +81,7 @@ class CompiledTick:
         self._W = self._plant.world_frame()
         self._ports = inputs
         self._held_index = held_index
+        self._max_step = system._max_step  # the rate bound's steps (None: off)
         plant, nq = self._plant, self._nq
         state = inputs[0]
         self.terms = system.DeclareCacheEntry(
@@ -190,6 +192,12 @@ class CompiledTick:
         holder.analysed = False
 
     def _calc(self, context: Any, abstract_value: Any) -> None:
+        self._calc_law(context, abstract_value)
+        prev = self._system._previous_torque(context)
+        if prev is not None:  # the output stage's rate bound (kernels.rate)
+            limit_rate(abstract_value.get_mutable_value().result.tau, prev, self._max_step)
+
+    def _calc_law(self, context: Any, abstract_value: Any) -> None:
         holder = abstract_value.get_mutable_value()
         buf = holder.result
         state, X_port, V_port, A_port = self._ports

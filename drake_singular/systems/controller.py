@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -15,12 +16,14 @@ from pydrake.systems.framework import LeafSystem, ValueProducer
 from drake_singular.errors import InputPortError
 from drake_singular.laws.base import DesiredMotion, TickResult, TorqueLaw
 from drake_singular.laws.chang_khatib import ControllerGains
+from drake_singular.laws.rate import DEFAULT_TORQUE_RATE, max_torque_steps, rate_limited
 from drake_singular.opspace import eval_opspace_terms
 from drake_singular.singularities import SingularityModel
 from drake_singular.systems.arguments import (
     LawArg,
     build_law,
     check_nominal_posture,
+    check_torque_rate,
     controller_setup,
     effort_limits_of,
 )
@@ -38,6 +41,7 @@ __all__ = [
 
 _EYE3 = np.eye(3)
 _EYE3.setflags(write=False)
+_ONE = np.ones(1)
 
 #: Output port name → its value from the tick's result and the actuation matrix B (n×n_u).
 _OUTPUT_VALUES: dict[str, Callable[[TickResult, np.ndarray], Any]] = {
@@ -118,7 +122,8 @@ class SingularityController(LeafSystem):
     - ``X_WE_desired`` (abstract RigidTransform): desired pose of Ep.
     - ``V_WE_desired`` (6): desired spatial velocity ``[ω; v]`` (rad/s, m/s).
     - ``A_WE_desired`` (6): desired spatial acceleration ``[α; a]`` (rad/s², m/s²).
-    - ``actuation`` (n_u): actuator torques (N·m), clipped to the effort limits.
+    - ``actuation`` (n_u): actuator torques (N·m), clipped to the effort limits and
+      changed from the last tick's by at most ``torque_rate_limit`` (below).
     - ``singularity_measures`` (k): sᵢ(q), one per singularity in ``singularity_names()``
       order (PUMA: elbow [m], overhead [m], wrist [-]).
     - ``singularity_active`` (k): 1 inside the neighbourhood |sᵢ| < εᵢ, else 0.
@@ -165,6 +170,12 @@ class SingularityController(LeafSystem):
         nominal_posture: the nominal posture (rad) when the ``nominal_posture`` port is
             not connected; None: the posture at initialization (the estimated state's q
             when the Simulator initializes; before that, the current q).
+        torque_rate_limit: the output stage's bound on each joint's torque rate, in its
+            effort limit per second (1/s; default 40: the whole range in 25 ms, 4 % of the
+            limit per 1 ms tick); None: off. The law's τ is approached from the last
+            tick's by one factor for all joints (:mod:`drake_singular.laws.rate`); the
+            first tick after initialization is not bounded. Joints without an effort
+            limit are not bounded.
 
     The joint-space levels are those of the Chang–Khatib law; the OSC baselines ignore them.
     """
@@ -187,6 +198,7 @@ class SingularityController(LeafSystem):
         velocity_limits: Any = "plant",
         posture: Any = "auto",
         nominal_posture: Sequence[float] | np.ndarray | None = None,
+        torque_rate_limit: float | None = DEFAULT_TORQUE_RATE,
     ):
         super().__init__()
         setup = controller_setup(
@@ -205,6 +217,7 @@ class SingularityController(LeafSystem):
             posture=posture,
         )
         self._nominal = check_nominal_posture(nominal_posture, plant)
+        rate = check_torque_rate(torque_rate_limit)
         self._law = build_law(
             law, setup, gains=gains, postures=postures, effort_limits=effort_limits
         )
@@ -217,6 +230,10 @@ class SingularityController(LeafSystem):
         self._names = tuple(self._model.names)
         self._k = len(self._names)
         self._on_invalid = on_invalid_input
+        self._max_step: np.ndarray | None = None  # each joint's largest τ change per tick
+        if rate is not None:
+            limits = np.asarray(self._law.effort_limits, dtype=float)
+            self._max_step = max_torque_steps(rate, limits, setup.control_period)
         self._declare_ports_and_cache(setup.control_period)
 
     def _declare_ports_and_cache(self, control_period: float) -> None:
@@ -238,6 +255,10 @@ class SingularityController(LeafSystem):
         self.DeclarePeriodicUnrestrictedUpdateEvent(control_period, 0.0, self._update_held)
         # the same update on demand (CalcForcedUnrestrictedUpdate), to step it by hand
         self.DeclareForcedUnrestrictedUpdateEvent(self._update_held)
+        self._tau_index = None
+        if self._max_step is not None:
+            # [1 once a tick was applied; its τ]: the rate bound's reference
+            self._tau_index = self.DeclareDiscreteState(self._n + 1)
         self._sides_index = None
         if self._law.uses_sides:
             # the remembered sides of unsigned measures (k×n; zeros = not yet known)
@@ -292,7 +313,16 @@ class SingularityController(LeafSystem):
             tickets.add(self.discrete_state_ticket(self._sides_index))
         if self._nominal_port is not None:
             tickets |= {self._nominal_port.ticket(), self.discrete_state_ticket(self._start_index)}
+        if self._tau_index is not None:
+            tickets.add(self.discrete_state_ticket(self._tau_index))
         return tickets
+
+    def _previous_torque(self, context: Any) -> Any:
+        """The rate bound's reference, [flag; τ of the last tick] (read-only), or None when
+        the bound is off."""
+        if self._tau_index is None:
+            return None
+        return context.get_discrete_state(self._tau_index).get_value()
 
     def _sides(self, context: Any) -> np.ndarray:
         """The remembered sides (k×n) of a law with ``uses_sides``."""
@@ -352,6 +382,15 @@ class SingularityController(LeafSystem):
         return np.asarray(x), X, np.asarray(V), np.asarray(A)
 
     def _calc_tick(self, context: Any, abstract_value: Any) -> None:
+        self._calc_law_tick(context, abstract_value)
+        prev = self._previous_torque(context)
+        if prev is not None and prev[0] > 0.5:
+            holder = abstract_value.get_mutable_value()
+            assert self._max_step is not None
+            tau = rate_limited(holder.result.tau, prev[1:], self._max_step)
+            holder.result = dataclasses.replace(holder.result, tau=tau)
+
+    def _calc_law_tick(self, context: Any, abstract_value: Any) -> None:
         holder = abstract_value.get_mutable_value()
         held = context.get_discrete_state(self._held_index).get_value().reshape(self._k, 3)
         plant = self._plant
@@ -411,6 +450,14 @@ class SingularityController(LeafSystem):
 
     def _update_held(self, context: Any, state: Any) -> None:
         discrete_state = state.get_mutable_discrete_state()
+        if self._tau_index is not None:  # the applied τ: the next tick's rate reference
+            if self._compiled is not None:
+                tau = self._compiled.buffers(context).tau
+            else:
+                tau = self._tick.Eval(context).result.tau
+            discrete_state.get_mutable_vector(self._tau_index).SetFromVector(
+                np.concatenate((_ONE, tau))
+            )
         if not self._law.uses_held:
             return  # the law holds no direction: the held state stays zero, unused
         if self._compiled is not None:  # the tick's held (its cache, in a closed loop)

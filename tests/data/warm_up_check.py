@@ -9,12 +9,13 @@ from pydrake.common.value import AbstractValue
 
 from drake_singular.kernels.chang_khatib import puma_tick
 from drake_singular.kernels.numeric_tick import numeric_step
+from drake_singular.kernels.rate import limit_rate
 from drake_singular.laws.compiled import warm_up
 from drake_singular.robots import get_robot
 from drake_singular.singularities.numeric import GenericSingularities
 from drake_singular.systems.controller import SingularityController
 
-KERNELS = {"puma_tick": puma_tick, "numeric_step": numeric_step}
+KERNELS = {"puma_tick": puma_tick, "numeric_step": numeric_step, "limit_rate": limit_rate}
 
 
 def _tick(ctrl, plant, frame, q):

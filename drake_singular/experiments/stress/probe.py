@@ -72,7 +72,7 @@ class ActuationProbe:
         c.GetInputPort("V_WE_desired").FixValue(ctx, np.asarray(V_WE_desired, float))
         c.GetInputPort("A_WE_desired").FixValue(ctx, np.asarray(A_WE_desired, float))
         held = np.zeros((self.k, 3)) if held is None else np.asarray(held, float)
-        ctx.SetDiscreteState(held.reshape(-1))
+        ctx.SetDiscreteState(0, held.reshape(-1))  # group 0: the held directions
         return np.array(c.GetOutputPort("actuation").Eval(ctx))
 
     def law_was_finite(self) -> bool:
