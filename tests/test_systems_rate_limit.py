@@ -148,3 +148,39 @@ def test_a_wrist_turn_whose_law_steps_passes_with_the_bound_and_not_without():
     free = run_scenario(dataclasses.replace(case.scenario, torque_rate_limit=None))
     assert free.metrics["max_torque_step_ratio"] > 0.05
     assert not free.passed
+
+
+@pytest.mark.parametrize("numpy_law", [False, True], ids=["compiled", "numpy"])
+def test_any_sequence_of_inputs_changes_the_torque_within_the_bound(numpy_law):
+    """Random sequences of ticks anywhere (snapped onto every lock combination, desired poses
+    up to 1 m and π away, twists to 5 m/s, accelerations to 50 m/s², held directions random),
+    each applied by the periodic update: every output is finite, within the effort limits,
+    and moves from the one applied before by at most the bound."""
+    from drake_singular.experiments.stress.probe import ActuationProbe, random_inputs
+    from drake_singular.laws.chang_khatib import ChangKhatibLaw
+
+    kw = {"law": ChangKhatibLaw.from_setup} if numpy_law else {}
+    probe = ActuationProbe(**kw)
+    ctrl = probe.controller
+    limits = ctrl.effort_limits()
+    steps = max_torque_steps(DEFAULT_TORQUE_RATE, limits, 1e-3)
+    rng = np.random.default_rng(13)
+    bounded = 0
+    for _ in range(8):  # sequences
+        ctx = ctrl.CreateDefaultContext()
+        prev = None
+        for _ in range(6):  # ticks
+            d = random_inputs(rng, probe)
+            ctrl.GetInputPort("estimated_state").FixValue(ctx, np.r_[d["q"], d["v"]])
+            ctrl.GetInputPort("X_WE_desired").FixValue(ctx, d["X"])
+            ctrl.GetInputPort("V_WE_desired").FixValue(ctx, d["V"])
+            ctrl.GetInputPort("A_WE_desired").FixValue(ctx, d["A"])
+            ctx.SetDiscreteState(0, d["held"].reshape(-1))  # group 0: the held directions
+            tau = ctrl.GetOutputPort("actuation").Eval(ctx).copy()
+            assert np.all(np.isfinite(tau)) and np.all(np.abs(tau) <= limits * (1 + 1e-12))
+            if prev is not None:
+                assert np.all(np.abs(tau - prev) <= steps * (1 + 1e-9)), (tau - prev) / steps
+                bounded += bool(np.any(np.abs(tau - prev) >= steps * (1 - 1e-9)))
+            _apply_tick(ctrl, ctx)
+            prev = tau
+    assert bounded >= 20  # random ticks jump: the bound acts on most of them
