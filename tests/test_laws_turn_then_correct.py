@@ -102,7 +102,7 @@ def test_turn_twist_kernel_equals_numpy(puma):
         Jc = np.ascontiguousarray(_hold(s))
         expected = turn_twist(s.axis, Jc, J)
         out = np.zeros(3)
-        kt.turn_twist(s.axis.copy(), Jc, np.ascontiguousarray(J), out)
+        kt.turn_twist(s.axis.copy(), Jc, np.ascontiguousarray(J), 0, out)
         assert np.allclose(out, expected, rtol=1e-9, atol=1e-13), (q, out, expected)
 
 

@@ -27,6 +27,11 @@ NULL_RCOND = 1e-9
 #: ... and a 2×2 Gram matrix of its turns of c with det ≤ this × trace² counts as rank one
 #: (singular values 1e-6 apart; laws.targets.plane_pinv_rows).
 PLANE_RCOND = 1e-12
+#: ... and nothing turns c where that matrix's trace is at or below this (|D| ≤ 1e-12 rad of
+#: c per rad of a unit null motion: rounding, as at the PUMA's overhead+wrist double lock,
+#: where the one null motion is the wrist's counter-rotation and D ≈ 1e-33; H/tr² of it was
+#: 1e66).
+PLANE_TINY = 1e-24
 #: A rotational Type 2 direction's F* withholds the demanded motion ⟂ c fully once the
 #: demand is this many times turn_angular_speed (laws.targets.withheld_fraction).
 WITHHELD_FULL_RATIO = 10.0

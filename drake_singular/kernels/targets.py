@@ -21,6 +21,7 @@ from drake_singular.kernels.layout import (
     MAX_MEAS_RATE,
     NULL_RCOND,
     PLANE_RCOND,
+    PLANE_TINY,
     SF_DIR,
     SF_KIND,
     SF_TYPE,
@@ -211,15 +212,16 @@ def withheld_fraction(c, demand, turn_speed):
 
 
 @njit(cache=True, error_model="numpy")
-def turn_twist(c, Jc, J, twist):
-    """laws.targets.turn_twist into ``twist`` (3): the hand's rotation along c per
-    radian the least null motion of J without its row along c turns c (numpy's SVD)."""
+def turn_twist(c, Jc, J, o, twist):
+    """laws.targets.turn_twist into ``twist`` (3): the hand's motion along c (rows o…o+2
+    of J: 0 rotational, 3 translational) per radian the least null motion of J without
+    its row along c turns c (numpy's SVD)."""
     m, n = J.shape[0], J.shape[1]
     M = np.empty((m, n))
     for j in range(n):
-        r = c[0] * J[0, j] + c[1] * J[1, j] + c[2] * J[2, j]
+        r = c[0] * J[o, j] + c[1] * J[o + 1, j] + c[2] * J[o + 2, j]
         for a in range(m):
-            M[a, j] = J[a, j] - c[a] * r if a < 3 else J[a, j]
+            M[a, j] = J[a, j] - c[a - o] * r if o <= a < o + 3 else J[a, j]
     U, S, Vt = np.empty((m, m)), np.empty(min(m, n)), np.empty((n, n))
     twist[:] = 0.0
     if not svd_full(M, U, S, Vt) or S[0] <= 0.0:
@@ -237,7 +239,7 @@ def turn_twist(c, Jc, J, twist):
             nij = Vt[rank + j, i]
             for a in range(3):
                 D[a, j] += Jc[a, i] * nij
-                rho[j] += c[a] * J[a, i] * nij
+                rho[j] += c[a] * J[o + a, i] * nij
     plane_pinv_rows(c, D, rho, twist)
 
 
@@ -257,7 +259,7 @@ def plane_pinv_rows(c, D, rho, out):
     tr = h11 + h22
     det = h11 * h22 - h12 * h12
     out[:] = 0.0
-    if tr <= 0.0:
+    if tr <= PLANE_TINY:  # nothing turns c (rounding)
         return
     if det > PLANE_RCOND * tr * tr:
         k1, k2 = (h22 * w1 - h12 * w2) / det, (h11 * w2 - h12 * w1) / det

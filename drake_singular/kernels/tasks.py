@@ -153,11 +153,20 @@ def strategy_tasks(
             goal = demand - induced + quiet * (c @ catchup[0:3]) * c
             has_twist = quiet > 0.0 and math.sqrt(goal @ goal) > turn_speed
             if has_twist:
-                turn_twist(c, djac[i], J, twist)
+                turn_twist(c, djac[i], J, 0, twist)
             scratch = np.zeros(3)
             type2_target(
                 c, held[i], turn_axis, has_turn, goal, turn_speed, max_step, target, scratch,
                 twist, has_twist,
+            )  # fmt: skip
+        elif not rot and not has_coupling(sf, i) and alpha > 0.0:
+            # a translational c turning for the command: the sense whose turn moves the
+            # point along c with the demand (laws.chang_khatib._type2_task)
+            turn_twist(c, djac[i], J, 3, twist)
+            scratch = np.zeros(3)
+            type2_target(
+                c, held[i], turn_axis, has_turn, demand, turn_speed, max_step, target, scratch,
+                twist, True,
             )  # fmt: skip
         new_held[i] = target
         err = target - (c @ target) * c

@@ -449,6 +449,13 @@ def _type2_task(
             if quiet > 0.0 and float(np.linalg.norm(goal)) > turn_speed:
                 twist = turn_twist(c, Jc, J)
         target = type2_target(s, held, goal, turn_speed, max_step, twist)[0]
+    elif J is not None and s.coupling is None and alpha > 0.0:
+        # A translational c turning for the command: of the two senses, the one whose
+        # turning moves the point along c with the demand (turn_twist), not the nearer by
+        # a few degrees: at the PUMA's overhead lock the other one carried the arm plane
+        # over the lock to the far side, lagging along c (BUILD_NOTES, session 13).
+        twist = turn_twist(c, Jc, J, offset=3)
+        target = type2_target(s, held, demand, turn_speed, max_step, twist)[0]
     err = target - (c @ target) * c  # ⟂ c, magnitude sin(angle to target)
     kp, kd = _direction_gains(s, gains)
     cdd = kp * err - kd * (Jc @ v)

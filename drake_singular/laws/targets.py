@@ -11,6 +11,7 @@ import numpy as np
 from drake_singular.kernels.layout import (
     NULL_RCOND,
     PLANE_RCOND,
+    PLANE_TINY,
     TWIST_NEGLIGIBLE,
     TYPE1_FILTER_JERK,
     WITHHELD_FULL_RATIO,
@@ -111,26 +112,30 @@ def induced_rotation(
     return np.array(out)
 
 
-def turn_twist(c: np.ndarray, Jc: np.ndarray, J: np.ndarray) -> np.ndarray:
-    """k (3, ⟂ c): how the hand rotates along a rotational lost direction ``c`` when the
-    reduced task's null motions turn c: turning c by a small δc ⟂ c with the least such
-    motion rotates the hand along c by k·δc (rad/rad).
+def turn_twist(c: np.ndarray, Jc: np.ndarray, J: np.ndarray, offset: int = 0) -> np.ndarray:
+    """k (3, ⟂ c): how the hand moves along a lost direction ``c`` when the reduced task's
+    null motions turn c: turning c by a small δc ⟂ c with the least such motion moves the
+    hand along c by k·δc (rad/rad for a rotational c, ``offset`` 0; m/rad for a
+    translational one, ``offset`` 3: its rows of ``J``).
 
     The null motions N are those of ``J`` (6×n, ``[ω; v]`` rows) with its row along c
     removed (the right singular vectors beyond its rank, numpy's SVD); D = ``Jc`` N is
-    how they turn c and ρ = c·J_ω N how they rotate the hand along c, so k = ρ D⁺, with
-    D⁺ taken in the plane ⟂ c (:func:`plane_pinv_rows`). At the lock ρ = 0 for the
-    wrist's own counter-rotation (it moves nothing); at a distance σ from it that
-    counter-rotation rotates the hand along c by about σ per radian c turns, in a sense
-    that depends on which way c turns. Zero where nothing turns c."""
+    how they turn c and ρ = c·J_c N (J_c the 3 rows of c's block) how they move the hand
+    along c, so k = ρ D⁺, with D⁺ taken in the plane ⟂ c (:func:`plane_pinv_rows`). At the
+    wrist's lock ρ = 0 for its own counter-rotation (it moves nothing); at a distance σ
+    from it that counter-rotation rotates the hand along c by about σ per radian c turns,
+    in a sense that depends on which way c turns. At the PUMA's overhead lock with its
+    shoulder offset, the base joint turning the arm plane moves the wrist centre along c
+    by about the measure per radian, outwards for one sense. Zero where nothing turns c."""
+    rows = slice(offset, offset + 3)
     M = np.array(J, dtype=float)
-    M[:3] -= np.outer(c, c @ M[:3])
+    M[rows] -= np.outer(c, c @ M[rows])
     _, sv, Vt = np.linalg.svd(M)
     rank = int(np.sum(sv > NULL_RCOND * sv[0])) if sv[0] > 0.0 else 0
     N = Vt[rank:].T
     if N.shape[1] == 0:
         return np.zeros(3)
-    return plane_pinv_rows(c, Jc @ N, c @ (J[:3] @ N))
+    return plane_pinv_rows(c, Jc @ N, c @ (J[rows] @ N))
 
 
 def plane_pinv_rows(c: np.ndarray, D: np.ndarray, rho: np.ndarray) -> np.ndarray:
@@ -147,7 +152,7 @@ def plane_pinv_rows(c: np.ndarray, D: np.ndarray, rho: np.ndarray) -> np.ndarray
     w1, w2 = float(d1 @ rho), float(d2 @ rho)
     tr = h11 + h22
     det = h11 * h22 - h12 * h12
-    if tr <= 0.0:
+    if tr <= PLANE_TINY:  # nothing turns c (rounding)
         return np.zeros(3)
     if det > PLANE_RCOND * tr * tr:
         k1, k2 = (h22 * w1 - h12 * w2) / det, (h11 * w2 - h12 * w1) / det
