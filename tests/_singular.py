@@ -19,6 +19,21 @@ def analytic(arm, q):
     return {s.name: s for s in arm.model.analyze(arm.plant, arm.set(q), np.zeros(6))}
 
 
+def hold_jacobian(s):
+    """The Jacobian a Type 2 direction task holds c with (the model's hold Jacobian, else
+    the direction's own)."""
+    return s.hold_jacobian if s.hold_jacobian is not None else s.direction_jacobian
+
+
+def null_motion_without_c(J, c, offset=0):
+    """The unit joint motion of J's null space once its row along ``c`` is removed (rows
+    ``offset``…``offset``+2: 0 rotational, 3 translational): the last right singular vector."""
+    rows = slice(offset, offset + 3)
+    M = J.copy()
+    M[rows] -= np.outer(c, c @ J[rows])
+    return np.linalg.svd(M)[2][-1]
+
+
 def generic(arm, q, v=None):
     v = np.zeros(arm.plant.num_velocities()) if v is None else v
     return arm.generic.analyze(arm.plant, arm.set(q), v)

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from _singular import analytic
+from _singular import analytic, hold_jacobian, null_motion_without_c
 from _sweep_cases import sweep_case
 
 from drake_singular.kernels import targets as kt
@@ -26,16 +26,6 @@ Q = np.array([0.3, 0.6, -1.0, 0.5, 0.4, 0.2])  # rad; q2, q3 moved per test
 
 def _overhead(puma, q):
     return analytic(puma, q)["overhead"]
-
-
-def _hold(s):
-    return s.hold_jacobian if s.hold_jacobian is not None else s.direction_jacobian
-
-
-def _null_motion(J, c):
-    M = J.copy()
-    M[3:] -= np.outer(c, c @ J[3:])
-    return np.linalg.svd(M)[2][-1]
 
 
 def _near_overhead(puma, s_o):
@@ -60,8 +50,8 @@ def test_the_translational_twist_is_the_points_motion_along_c(puma, s_o):
     s = _overhead(puma, q)
     assert s.measure == pytest.approx(s_o, abs=1e-9)
     c, J = s.axis, puma.J(q)
-    k = turn_twist(c, _hold(s), J, offset=3)
-    n = _null_motion(J, c)
+    k = turn_twist(c, hold_jacobian(s), J, offset=3)
+    n = null_motion_without_c(J, c, offset=3)
     h = 1e-6
     cp, cm = _overhead(puma, q + h * n).axis, _overhead(puma, q - h * n).axis
     cp, cm = (cp if cp @ c > 0 else -cp), (cm if cm @ c > 0 else -cm)
@@ -80,7 +70,7 @@ def test_the_translational_twist_kernel_equals_numpy(puma):
         q[[0, 3, 4, 5]] = rng.uniform(-2.5, 2.5, 4)
         s = _overhead(puma, q)
         J = puma.J(q)
-        Jc = np.ascontiguousarray(_hold(s))
+        Jc = np.ascontiguousarray(hold_jacobian(s))
         expected = turn_twist(s.axis, Jc, J, offset=3)
         out = np.zeros(3)
         kt.turn_twist(s.axis.copy(), Jc, np.ascontiguousarray(J), 3, out)

@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 import pytest
-from _singular import analytic
+from _singular import analytic, hold_jacobian, null_motion_without_c
 
 from drake_singular.kernels import targets as kt
 from drake_singular.laws.targets import plane_pinv_rows, turn_twist, type2_target
@@ -26,16 +26,6 @@ def _wrist(puma, q):
     return analytic(puma, q)["wrist"]
 
 
-def _hold(s):
-    return s.hold_jacobian if s.hold_jacobian is not None else s.direction_jacobian
-
-
-def _null_motion(J, c):
-    M = J.copy()
-    M[:3] -= np.outer(c, c @ J[:3])
-    return np.linalg.svd(M)[2][-1]
-
-
 @pytest.mark.parametrize("q5", [0.01, 0.05, 0.2, -0.05])
 def test_turn_twist_is_the_hand_rotation_of_the_null_motion_that_turns_c(puma, q5):
     """At q5 = σ off the PUMA's wrist lock, move along the null motion n of J without
@@ -46,8 +36,8 @@ def test_turn_twist_is_the_hand_rotation_of_the_null_motion_that_turns_c(puma, q
     q[4] = q5
     s = _wrist(puma, q)
     c, J = s.axis, puma.J(q)
-    k = turn_twist(c, _hold(s), J)
-    n = _null_motion(J, c)
+    k = turn_twist(c, hold_jacobian(s), J)
+    n = null_motion_without_c(J, c)
     h = 1e-6
     cp, cm = _wrist(puma, q + h * n).axis, _wrist(puma, q - h * n).axis
     cp, cm = (cp if cp @ c > 0 else -cp), (cm if cm @ c > 0 else -cm)
@@ -64,7 +54,7 @@ def test_turn_twist_at_the_lock_is_negligible(puma):
     """Exactly at q5 = 0 the counter-rotation moves nothing: the twist is rounding,
     far below the level at which type2_target looks at it."""
     s = _wrist(puma, Q)
-    k = turn_twist(s.axis, _hold(s), puma.J(Q))
+    k = turn_twist(s.axis, hold_jacobian(s), puma.J(Q))
     assert np.linalg.norm(k) <= 1e-12
 
 
@@ -99,7 +89,7 @@ def test_turn_twist_kernel_equals_numpy(puma):
         q[4] = rng.choice([0.0, 1e-4, 1e-2, 0.3]) * rng.choice([-1.0, 1.0])
         s = _wrist(puma, q)
         J = puma.J(q)
-        Jc = np.ascontiguousarray(_hold(s))
+        Jc = np.ascontiguousarray(hold_jacobian(s))
         expected = turn_twist(s.axis, Jc, J)
         out = np.zeros(3)
         kt.turn_twist(s.axis.copy(), Jc, np.ascontiguousarray(J), 0, out)

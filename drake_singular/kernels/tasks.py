@@ -146,27 +146,25 @@ def strategy_tasks(
             twist, False,
         )  # fmt: skip
         has_ind, induced = type2_induced(sf, i, J, v)
-        if has_ind:  # the target turns for the induced rotation and, the command quiet, for
-            # the error left along c, in the sense that rotates the hand with it; alpha
-            # stays the command's
+        # the target again, with the sense of its turn from its twist (alpha and d_perp
+        # stay the command's; laws.chang_khatib._type2_task)
+        retarget = has_ind or (not rot and not has_coupling(sf, i) and alpha > 0.0)
+        goal, has_twist = demand, True
+        if has_ind:  # for the induced rotation and, the command quiet, for the error left
+            # along c, in the sense that rotates the hand with it
             quiet = 1.0 - smoothstep(math.sqrt(demand @ demand) / turn_speed - 1.0)
             goal = demand - induced + quiet * (c @ catchup[0:3]) * c
             has_twist = quiet > 0.0 and math.sqrt(goal @ goal) > turn_speed
             if has_twist:
                 turn_twist(c, djac[i], J, 0, twist)
+        elif retarget:  # a translational c turning for the command: the sense whose turn
+            # moves the point along c with the demand
+            turn_twist(c, djac[i], J, 3, twist)
+        if retarget:
             scratch = np.zeros(3)
             type2_target(
                 c, held[i], turn_axis, has_turn, goal, turn_speed, max_step, target, scratch,
                 twist, has_twist,
-            )  # fmt: skip
-        elif not rot and not has_coupling(sf, i) and alpha > 0.0:
-            # a translational c turning for the command: the sense whose turn moves the
-            # point along c with the demand (laws.chang_khatib._type2_task)
-            turn_twist(c, djac[i], J, 3, twist)
-            scratch = np.zeros(3)
-            type2_target(
-                c, held[i], turn_axis, has_turn, demand, turn_speed, max_step, target, scratch,
-                twist, True,
             )  # fmt: skip
         new_held[i] = target
         err = target - (c @ target) * c

@@ -436,26 +436,26 @@ def _type2_task(
     max_step = gains.max_turn_rate * config.dt
     target, alpha, d_perp = type2_target(s, held, demand, turn_speed, max_step)
     withheld = withheld_fraction(c, demand, turn_speed) if alpha > 0.0 else 0.0
+    goal, twist = None, None  # a second target, with the sense of its turn from its twist
     if J is not None and s.kind == ROTATIONAL and s.coupling is None:
         # Not an error: the rotation the other joints are giving the hand now. It turns
         # c; what F* withholds while c turns (withheld, d_perp) stays the command's.
         induced = induced_rotation(c, J[:3], v, abs(s.measure), s.epsilon)
         goal = demand - induced
-        twist = None
         if catchup is not None:
             # 1 − the command's own turning gate
             quiet = 1.0 - _smoothstep(float(np.linalg.norm(demand)) / turn_speed - 1.0)
             goal = goal + quiet * float(c @ catchup[:3]) * c
             if quiet > 0.0 and float(np.linalg.norm(goal)) > turn_speed:
                 twist = turn_twist(c, Jc, J)
-        target = type2_target(s, held, goal, turn_speed, max_step, twist)[0]
     elif J is not None and s.coupling is None and alpha > 0.0:
         # A translational c turning for the command: of the two senses, the one whose
         # turning moves the point along c with the demand (turn_twist), not the nearer by
         # a few degrees: at the PUMA's overhead lock the other one carried the arm plane
         # over the lock to the far side, lagging along c (BUILD_NOTES, session 13).
-        twist = turn_twist(c, Jc, J, offset=3)
-        target = type2_target(s, held, demand, turn_speed, max_step, twist)[0]
+        goal, twist = demand, turn_twist(c, Jc, J, offset=3)
+    if goal is not None:
+        target = type2_target(s, held, goal, turn_speed, max_step, twist)[0]
     err = target - (c @ target) * c  # ⟂ c, magnitude sin(angle to target)
     kp, kd = _direction_gains(s, gains)
     cdd = kp * err - kd * (Jc @ v)
